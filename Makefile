@@ -1,0 +1,37 @@
+# marginal — top-level entry points. Every target installs missing Debian packages first.
+BUILD ?= build
+JOBS  ?= $(shell nproc)
+CMAKE_FLAGS ?=
+
+.PHONY: deps build run test test-asan bench validate clean
+
+deps:
+	@bash scripts/install-deps.sh
+
+build: deps
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS) >/dev/null
+	@cmake --build $(BUILD) -j $(JOBS)
+
+# The main job: prepare, report and analyse the standard packing (see README).
+run: build
+	@bash scripts/main-job.sh $(BUILD)/bin/marginal out
+
+test: build
+	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -L fast
+	@$(MAKE) --no-print-directory test-asan
+
+# Unit and consistency tests under AddressSanitizer + UndefinedBehaviorSanitizer.
+test-asan: deps
+	@cmake -S . -B $(BUILD)-asan -DCMAKE_BUILD_TYPE=Debug -DMARGINAL_SANITIZE=ON -DMARGINAL_BENCH=OFF >/dev/null
+	@cmake --build $(BUILD)-asan -j $(JOBS) --target marginal_tests
+	@cd $(BUILD)-asan && ctest --output-on-failure -j $(JOBS) -L sanitize
+
+bench: build
+	@bash bench/run-all.sh $(BUILD)
+
+validate: build
+	@cd $(BUILD) && ctest --output-on-failure -L validate
+	@bash tests/validation/run-all.sh $(BUILD)/bin/marginal
+
+clean:
+	rm -rf $(BUILD) $(BUILD)-asan

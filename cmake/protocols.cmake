@@ -1,0 +1,3 @@
+list(APPEND MARGINAL_SOURCES
+  src/protocols/Relax.cpp
+  src/protocols/Summary.cpp)

@@ -1,0 +1,2 @@
+list(APPEND MARGINAL_TEST_SOURCES
+  tests/unit/test_core.cpp)

@@ -1,0 +1,149 @@
+// FIRE: Fast Inertial Relaxation Engine (Bitzek et al., PRL 97, 170201 (2006); thesis
+// sec. 2.7.1, SPEC 3) and the FIRE 2.0 corrections (Guenole et al., Comput. Mater. Sci.
+// 175, 109584 (2020)).
+//
+// Generic over an objective on a flat DOF vector (STYLE lesson 2): FIRE never sees a
+// disk or a cell. The DOF vector may be split into blocks that each get their own FIRE
+// state (dt, alpha, N_t, P), mass and velocity cap — the cell strains of stress control
+// (thesis 2.7.3) are such a block.
+//
+// An Objective provides
+//   double evaluate(const VecX& x, VecX& gradient);          // value, fills gradient
+//   bool converged(const VecX& x, const VecX& gradient);      // stopping criterion
+//   void rebase(VecX& x);                                     // after every position update
+//   std::string describe(const VecX& x, const VecX& gradient);// diagnostics for errors
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "marginal/core/Check.hpp"
+#include "marginal/core/Types.hpp"
+
+namespace marginal {
+
+struct FireParams {
+    int nMin = 5;           ///< N_min: steps with P > 0 before dt grows
+    double fInc = 1.1;      ///< dt growth factor
+    double fDec = 0.5;      ///< dt shrink factor on P <= 0
+    double alpha0 = 0.1;    ///< initial mixing
+    double fAlpha = 0.99;   ///< mixing decay
+    double dt0 = 0.1;       ///< initial time step
+    double dtMaxFactor = 10.0;  ///< dt_max = dtMaxFactor * dt0
+    long maxIterations = 5'000'000;
+    bool fire2 = false;     ///< FIRE 2.0: half step back on P < 0, delayed dt decrease
+    double dtMinFactor = 0.02;  ///< FIRE 2.0: dt_min = dtMinFactor * dt0
+    long maxUphill = 2000;  ///< FIRE 2.0: stop after this many consecutive P <= 0
+};
+
+/// A contiguous block of the DOF vector with its own FIRE state.
+struct FireBlock {
+    Index offset = 0;
+    Index size = 0;
+    double mass = 1.0;
+    double vmax = std::numeric_limits<double>::infinity();  ///< cap per velocity component
+};
+
+struct FireResult {
+    long iterations = 0;
+    double value = 0.0;
+    double maxGradient = 0.0;
+};
+
+/// Progress callback: (iteration, value, max |gradient component|).
+using FireProgress = std::function<void(long, double, double)>;
+
+template <class Obj>
+FireResult fire(Obj& obj, VecX& x, const FireParams& prm, std::vector<FireBlock> blocks = {},
+                const FireProgress& progress = {}) {
+    const Index n = x.size();
+    if (blocks.empty()) blocks.push_back({0, n, 1.0});
+    struct State {
+        double dt, alpha;
+        long nPos = 0, nNeg = 0;
+    };
+    std::vector<State> st(blocks.size(), State{prm.dt0, prm.alpha0});
+    const double dtMax = prm.dtMaxFactor * prm.dt0;
+    const double dtMin = prm.dtMinFactor * prm.dt0;
+
+    VecX g(n), v = VecX::Zero(n);
+    double value = obj.evaluate(x, g);
+    FireResult res;
+    for (long it = 0;; ++it) {
+        res.iterations = it;
+        if (obj.converged(x, g)) break;
+        if (it >= prm.maxIterations)
+            throw ConvergenceError(fmt::format(
+                "FIRE did not converge in {} iterations: {} (raise --max-iter or check the input)",
+                prm.maxIterations, obj.describe(x, g)));
+        if (progress && it % 1000 == 0) progress(it, value, g.cwiseAbs().maxCoeff());
+
+        for (std::size_t b = 0; b < blocks.size(); ++b) {
+            auto& s = st[b];
+            const auto& bl = blocks[b];
+            auto vb = v.segment(bl.offset, bl.size);
+            auto gb = g.segment(bl.offset, bl.size);
+            const double P = -gb.dot(vb);  // F . v with F = -g
+            if (!prm.fire2) {
+                if (P > 0.0) {
+                    const double fn = gb.norm();
+                    if (fn > 0.0) vb = (1.0 - s.alpha) * vb - (s.alpha * vb.norm() / fn) * gb;
+                    if (s.nPos > prm.nMin) {
+                        s.dt = std::min(s.dt * prm.fInc, dtMax);
+                        s.alpha *= prm.fAlpha;
+                    }
+                    ++s.nPos;
+                } else {
+                    vb.setZero();
+                    s.dt *= prm.fDec;
+                    s.alpha = prm.alpha0;
+                    s.nPos = 0;
+                }
+                // semi-implicit Euler: v += F dt / m, x += v dt
+                vb -= (s.dt / bl.mass) * gb;
+                if (std::isfinite(bl.vmax)) vb = vb.cwiseMax(-bl.vmax).cwiseMin(bl.vmax);
+                x.segment(bl.offset, bl.size) += s.dt * vb;
+            } else {
+                if (P > 0.0) {
+                    ++s.nPos;
+                    s.nNeg = 0;
+                    if (s.nPos > prm.nMin) {
+                        s.dt = std::min(s.dt * prm.fInc, dtMax);
+                        s.alpha *= prm.fAlpha;
+                    }
+                } else {
+                    s.nPos = 0;
+                    if (++s.nNeg > prm.maxUphill)
+                        throw ConvergenceError(fmt::format(
+                            "FIRE 2.0 stopped after {} consecutive uphill steps at iteration {}: {}",
+                            prm.maxUphill, it, obj.describe(x, g)));
+                    if (it >= prm.nMin) {  // initial delay: no dt decrease in the first steps
+                        if (s.dt * prm.fDec >= dtMin) s.dt *= prm.fDec;
+                        s.alpha = prm.alpha0;
+                    }
+                    x.segment(bl.offset, bl.size) -= 0.5 * s.dt * vb;  // half step back
+                    vb.setZero();
+                }
+                vb -= (s.dt / bl.mass) * gb;
+                {  // mixing after the velocity update (FIRE 2.0, Algorithm 2)
+                    const double fn = gb.norm();
+                    if (fn > 0.0) vb = (1.0 - s.alpha) * vb - (s.alpha * vb.norm() / fn) * gb;
+                }
+                if (std::isfinite(bl.vmax)) vb = vb.cwiseMax(-bl.vmax).cwiseMin(bl.vmax);
+                x.segment(bl.offset, bl.size) += s.dt * vb;
+            }
+        }
+        obj.rebase(x);
+        value = obj.evaluate(x, g);
+        MARGINAL_CHECK(std::isfinite(value), "FIRE: the objective became non-finite at iteration {}", it);
+    }
+    res.value = value;
+    res.maxGradient = n > 0 ? g.cwiseAbs().maxCoeff() : 0.0;
+    return res;
+}
+
+}  // namespace marginal

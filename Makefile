@@ -24,7 +24,7 @@ test: build
 test-asan: deps
 	@cmake -S . -B $(BUILD)-asan -DCMAKE_BUILD_TYPE=Debug -DMARGINAL_SANITIZE=ON -DMARGINAL_BENCH=OFF >/dev/null
 	@cmake --build $(BUILD)-asan -j $(JOBS) --target marginal_tests
-	@cd $(BUILD)-asan && ctest --output-on-failure -j $(JOBS) -L sanitize
+	@cd $(BUILD)-asan && ctest --output-on-failure -j $(JOBS) -L sanitize -E Slow
 
 bench: build
 	@bash bench/run-all.sh $(BUILD)

@@ -92,6 +92,10 @@ void addPack(CLI::App& app, std::vector<Command>& cmds) {
     sub->add_option("--phi-start", *phi0,
                     "with --pressure: packing fraction of the random start (default 0.842 + 2.3 p, "
                     "close to the jammed state)");
+    auto noMin = std::make_shared<bool>(false);
+    sub->add_flag("--no-minimize", *noMin,
+                  "write the random initial configuration without minimizing it (e.g. as a common start "
+                  "for benchmarks against other codes)");
     addRelaxOptions(sub, *a);
     cmds.push_back({sub, [=]() {
         const double t0 = now();
@@ -109,7 +113,10 @@ void addPack(CLI::App& app, std::vector<Command>& cmds) {
         const auto ro = relaxOptions(*a, "pack");
         RelaxReport rep;
         nlohmann::json prm = {{"protocol", "pack"}, {"n", *n}, {"seed", *seed}, {"phi_start", startPhi}};
-        if (byPressure) {
+        if (*noMin) {
+            rep.stages = "none";
+            prm["minimized"] = false;
+        } else if (byPressure) {
             PressureOptions po;
             po.target = *pressure;
             po.relTol = a->pressureTol;

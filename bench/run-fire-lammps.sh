@@ -9,7 +9,8 @@
 # Environment (optional):
 #   FIRE_BENCH_N        sizes, default "4096 16384"
 #   FIRE_BENCH_THREADS  marginal's OpenMP thread counts, default "1" (same core as serial LAMMPS);
-#                       "1,2" adds 2-thread runs (only meaningful on an otherwise idle machine)
+#                       "1,2p" adds 2 threads with OMP_WAIT_POLICY=passive, "2" with the default
+#                       (spinning) policy, which collapses on an oversubscribed machine
 #   FIRE_BENCH_VARIANTS marginal runs, default "newton,no-newton"; add fire2 for --fire2
 #   FIRE_BENCH_FIRE     LAMMPS FIRE flavours, default "classic"; "classic,fire2" adds FIRE 2.0
 #   FIRE_BENCH_PAIRS    LAMMPS pair styles, default "hooke"; "hooke,nm" adds the nm/cut stand-in

@@ -86,6 +86,17 @@ def parse_lammps_log(path):
     return res
 
 
+def read_forces(dump):
+    """fx, fy of a custom dump (id fx fy, sorted by id), flattened."""
+    lines = open(dump).read().splitlines()
+    j = next(k for k, l in enumerate(lines) if l.startswith("ITEM: ATOMS"))
+    out = []
+    for l in lines[j + 1:]:
+        _, fx, fy = l.split()
+        out += [float(fx), float(fy)]
+    return out
+
+
 def dump_to_marginal(dump, radii_from, out):
     """LAMMPS custom dump (id type x y radius, sorted by id) -> FORMATS.md packing text.
     The cell line is copied from the start file (the box does not change at fixed cell)."""
@@ -117,7 +128,9 @@ def main():
     ap.add_argument("--phi", type=float, default=0.86, help="packing fraction of the start (default 0.86)")
     ap.add_argument("--seed", type=int, default=1, help="seed of the random start (default 1)")
     ap.add_argument("--tol", type=float, default=1e-10, help="force tolerance [k d] (default 1e-10)")
-    ap.add_argument("--threads", default="1", help="comma list of OMP_NUM_THREADS for marginal (default 1)")
+    ap.add_argument("--threads", default="1",
+                    help="comma list of OMP_NUM_THREADS for marginal, a trailing p adding OMP_WAIT_POLICY=passive "
+                         "(e.g. 1,2,2p; default 1)")
     ap.add_argument("--variants", default="newton,no-newton",
                     help="marginal variants: comma list of newton (FIRE + Newton polish, the default of "
                          "relax), no-newton (classic FIRE only), fire2 (--fire2 --no-newton)")
@@ -146,15 +159,24 @@ def main():
     res["start"].update({"energy_lammps_nm": e["energy"], "max_force_lammps_nm": e["max_force"]})
     rel = abs(e["energy"] - start["energy"]) / abs(start["energy"])
     res["start"]["energy_rel_diff"] = rel
+    fn, fh = read_forces(os.path.join(wd, "forces-nm.dump")), read_forces(os.path.join(wd, "forces-hooke.dump"))
+    res["start"]["max_force_diff_nm_hooke"] = max(abs(a - b) for a, b in zip(fn, fh))
+    if len(fn) != 2 * a.n or res["start"]["max_force_diff_nm_hooke"] > 1e-12 * start["max_force"]:
+        sys.exit(f"fire_bench: gran/hooke and nm/cut forces differ at the start by "
+                 f"{res['start']['max_force_diff_nm_hooke']:.3e}")
     if rel > 1e-12 or abs(e["max_force"] - start["max_force"]) > 1e-12 * start["max_force"]:
         sys.exit(f"fire_bench: LAMMPS nm/cut disagrees with marginal at the start: energy {e['energy']!r} vs "
                  f"{start['energy']!r}, max force {e['max_force']!r} vs {start['max_force']!r}")
 
     # 3a. marginal
-    for threads in a.threads.split(","):
+    for spec in a.threads.split(","):
+        # "2p": 2 threads with OMP_WAIT_POLICY=passive (threads sleep at barriers instead of spinning)
+        threads = spec.rstrip("p")
         env = dict(os.environ, OMP_NUM_THREADS=threads)
+        if spec.endswith("p"):
+            env["OMP_WAIT_POLICY"] = "passive"
         for variant in a.variants.split(","):
-            tag = f"{variant}-t{threads}"
+            tag = f"{variant}-t{spec}"
             extra = {"newton": [], "no-newton": ["--no-newton"], "fire2": ["--fire2", "--no-newton"]}[variant]
             j, wall, cpu = marginal_json(a.marginal, ["relax", "init.txt", "-o", f"marginal-{tag}.h5",
                                                       "--tol", str(a.tol)] + extra, wd, env, f"marginal-{tag}.log")
@@ -223,7 +245,10 @@ def report(results, tol, bw=None):
               f"load average {res['load_average_start'][0]:.1f} -> {res['load_average_end'][0]:.1f}")
         s = res["start"]
         print(f"  start energy: marginal {s['energy_marginal']:.15g}, LAMMPS nm/cut {s['energy_lammps_nm']:.15g} "
-              f"(rel. diff {s['energy_rel_diff']:.1e})")
+              f"(rel. diff {s['energy_rel_diff']:.1e}); max |F| {s['max_force_marginal']:.15g} vs "
+              f"{s['max_force_lammps_nm']:.15g}" + (f"; forces nm/cut vs gran/hooke differ by at most "
+                                                   f"{s['max_force_diff_nm_hooke']:.1e}"
+                                                   if "max_force_diff_nm_hooke" in s else ""))
         hdr = (f"  {'run':<24}{'cores':>6}{'iter':>8}{'f-evals':>8}{'loop s':>9}{'wall s':>9}{'cpu s':>9}"
                f"{'cpu us/it':>10}{'energy':>17}{'max|F|':>11}  ok")
         print(hdr)

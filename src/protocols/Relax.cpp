@@ -2,6 +2,7 @@
 #include "marginal/protocols/Relax.hpp"
 
 #include <cmath>
+#include <cstdlib>
 
 #include "marginal/linear/Assemble.hpp"
 #include "marginal/linear/SparseCholesky.hpp"
@@ -124,55 +125,158 @@ double maxForce(const Packing<D>& p, PackingState<D>* state) {
     return f.size() ? f.cwiseAbs().maxCoeff() : 0.0;
 }
 
+namespace {
+
+// Newton's method for the energy at fixed cell (po == nullptr), or for the enthalpy
+// H(u, eps_p, eps_q) = U + p_t V - 2 q_t V ln(1 + eps_q) with the cell strains of the
+// stress-control route as two extra unknowns (po != nullptr). Each step solves
+//     [[K_pp, K_pe], [K_ep, H_ee]] [du; de] = -[g_u; g_e]
+// with the blocks from the one assembly path (strain generators M_p = 1 and
+// M_q = diag(1, -1)); because F(eps_p, eps_q) = diag((1+eps_q)(1+eps_p), (1+eps_p)/(1+eps_q))
+// is not linear in the strains, H_ee adds V sigma : d2F/de de and the second derivatives
+// of the work terms (docs/theory-minimization.md).
+//
+// Rattlers (fewer than D + 1 contacts, found iteratively on the current contacts) make K
+// singular and, through the pre-stress term -k delta / r of a lone contact, indefinite.
+// Their contacts therefore enter with the Gauss-Newton part k n n^T only, and a tiny
+// Levenberg shift regularizes their free directions and the translations; the rigid
+// backbone keeps its exact Hessian, so convergence there is quadratic.
+constexpr double kRattlerShift = 1e-4;  // [k]
+
 template <int D>
-int newtonPolish(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps) {
-    const StrainColumns<D> none;
-    AssembleOptions ao;
-    ao.prestress = true;
-    ao.removeRattlers = false;  // rattlers handled by the Levenberg shift
-    ao.pin = false;
+int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps, const PressureOptions* po) {
+    StrainColumns<D> strains;
+    if (po) {
+        Mat<D> Mq = Mat<D>::Zero();
+        Mq(0, 0) = 1.0;
+        Mq(1, 1) = -1.0;
+        strains.generators = {Mat<D>::Identity(), Mq};
+        strains.names = {"eps_p", "eps_q"};
+    }
+    const Index nc = strains.size();
+    const Index n = D * p.size();
+    // residual: max |force component|, and for stress control the stress errors
+    auto residual = [&](const Points<D>& f, const PackingState<D>& st) {
+        double r = f.cwiseAbs().maxCoeff() / tol;
+        if (po) {
+            const double q = 0.5 * (st.stress(0, 0) - st.stress(1, 1));
+            const double ptol = 0.1 * po->relTol * po->target;
+            r = std::max({r, std::abs(st.pressure() - po->target) / ptol, std::abs(q - po->shearTarget) / ptol});
+        }
+        return r;
+    };
     Points<D> f;
-    model.compute(p, &f);
-    double fmax = f.cwiseAbs().maxCoeff();
+    PackingState<D> st = model.compute(p, &f);
+    double res = residual(f, st);
     int steps = 0;
     SparseCholesky chol;
-    bool analyzed = false;
-    Index lastNnz = -1;
-    for (; steps < maxSteps && fmax >= tol; ++steps) {
+    for (; steps < maxSteps && res >= 1.0; ++steps) {
         const auto terms = termsOf(p, model);
-        auto red = assemble<D>(terms, none, ao);
-        const auto& K = red.blocks.Kpp;
-        // Levenberg shift: regularizes rattlers and the translations; tiny compared with
-        // the stiffness of the rigid backbone, so convergence stays fast.
-        const double shift = std::max(1e-12, std::min(1e-8, 1e-2 * fmax));
-        if (!analyzed || K.nonZeros() != lastNnz) {
-            chol.analyze(K);
-            analyzed = true;
-            lastNnz = K.nonZeros();
+        const auto rattler = findRattlers<D>(terms.nNodes, terms.pairs);
+        const DofMap map = DofMap::build<D>(terms.nNodes, {});
+        HessianAssembler<D> asmb(map, strains, p.cell.volume());
+        PairDerivatives<D> d;
+        for (const auto& c : terms.pairs) {
+            const bool exact = !rattler[c.i] && !rattler[c.j];
+            Spring{c.stiffness, c.restLength}.evaluate<D>(c.r, exact, d);
+            asmb.addPair(c.i, c.j, c.r, d.gradient, d.hessian, d.energy);
         }
-        if (!chol.factorize(K, shift)) break;  // indefinite: not near a minimum yet
-        const VecX dx = chol.solve(VecX(flat<D>(f)));  // K dx = F  (F = -grad)
+        const auto blk = asmb.finish();
+        SparseMat K = blk.Kpp;
+        VecX rhs(n + nc);
+        rhs.head(n) = flat<D>(f);  // -g_u
+        if (po) {
+            const double V = p.cell.volume();
+            const Mat<D>& s = st.stress;
+            MatX Hee = blk.Kee;
+            Hee(0, 1) += V * (s(0, 0) - s(1, 1)) - 2.0 * D * po->shearTarget * V;
+            Hee(1, 0) = Hee(0, 1);
+            Hee(1, 1) += 2.0 * V * s(1, 1) + 2.0 * po->shearTarget * V;
+            Hee(0, 0) += D * (D - 1) * po->target * V;
+            rhs[n] = -D * V * (po->target - st.pressure());
+            rhs[n + 1] = -2.0 * V * (0.5 * (s(0, 0) - s(1, 1)) - po->shearTarget);
+            std::vector<Eigen::Triplet<double, int>> tr;
+            tr.reserve(K.nonZeros() + nc * n + 3);
+            for (int c = 0; c < K.outerSize(); ++c)
+                for (SparseMat::InnerIterator it(K, c); it; ++it) tr.emplace_back(it.row(), it.col(), it.value());
+            for (Index a = 0; a < nc; ++a) {
+                for (Index r = 0; r < n; ++r)
+                    if (blk.Kpe(r, a) != 0.0) tr.emplace_back(r, n + a, blk.Kpe(r, a));
+                for (Index b = 0; b <= a; ++b) tr.emplace_back(n + b, n + a, Hee(b, a));
+            }
+            K.resize(n + nc, n + nc);
+            K.setFromTriplets(tr.begin(), tr.end());
+        }
+        // Levenberg shifts on the diagonal: tiny on the backbone (removes the translations),
+        // larger on rattlers, whose Gauss-Newton block has free directions (e.g. two nearly
+        // opposite contacts) in which even a tiny force would otherwise throw them far.
+        // Away from a minimum K may be indefinite: the backbone shift then grows tenfold
+        // until K + shift is positive definite (Levenberg-Marquardt).
+        const double fmax = f.cwiseAbs().maxCoeff();
+        double shift = std::max(1e-12, std::min(1e-8, 1e-2 * fmax));
+        const VecX diag = K.diagonal();
+        chol.analyze(K);
+        bool factored = false;
+        for (; shift <= 1e-1 && !factored; shift *= 10.0) {
+            for (Index i = 0; i < p.size(); ++i)
+                for (int a = 0; a < D; ++a)
+                    K.coeffRef(D * i + a, D * i + a) =
+                        diag[D * i + a] + (rattler[i] ? std::max(kRattlerShift, shift) : shift);
+            factored = chol.factorize(K);
+        }
+        if (!factored) {
+            if (std::getenv("MARGINAL_DEBUG_NEWTON")) fmt::print(stderr, "newton: factorization failed at step {}\n", steps);
+            break;
+        }
+        const VecX dx = chol.solve(rhs);
+        // Line search: accept when the energy (enthalpy) decreases by the Armijo rule —
+        // the right merit while contacts still open and close — or, near convergence where
+        // energy differences drown in rounding, when the residual decreases.
+        const double slope = rhs.dot(dx);  // -dH/dt at t = 0 (> 0 for a descent direction)
         const Points<D> x0 = p.positions;
+        const Cell<D> c0 = p.cell;
+        const double h0 = st.energy + (po ? po->target * c0.volume() : 0.0);
         double step = 1.0;
         bool accepted = false;
-        for (int ls = 0; ls < 4; ++ls, step *= 0.5) {
+        for (int ls = 0; ls < 12; ++ls, step *= 0.5) {
             p.positions = x0 + step * Eigen::Map<const Points<D>>(dx.data(), D, p.size());
+            p.cell = c0;
+            double work = 0.0;
+            if (po) {
+                const double ep = step * dx[n], eq = step * dx[n + 1];
+                Mat<D> F = Mat<D>::Identity() * (1.0 + ep);
+                F(0, 0) *= (1.0 + eq);
+                F(1, 1) /= (1.0 + eq);
+                p.affineDeform(F);
+                work = po->target * p.cell.volume() - 2.0 * po->shearTarget * p.cell.volume() * std::log1p(eq);
+            }
             Points<D> f1;
-            model.compute(p, &f1);
-            const double fmax1 = f1.cwiseAbs().maxCoeff();
-            if (fmax1 < fmax) {
+            const auto st1 = model.compute(p, &f1);
+            const double res1 = residual(f1, st1);
+            const double h1 = st1.energy + work;
+            if (h1 <= h0 - 1e-4 * step * slope || res1 < res) {
                 f = f1;
-                fmax = fmax1;
+                st = st1;
+                res = res1;
                 accepted = true;
                 break;
             }
         }
         if (!accepted) {
+            if (std::getenv("MARGINAL_DEBUG_NEWTON")) fmt::print(stderr, "newton: no decrease at step {} (residual {})\n", steps, res);
             p.positions = x0;
+            p.cell = c0;
             break;
         }
     }
     return steps;
+}
+
+}  // namespace
+
+template <int D>
+int newtonPolish(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps) {
+    return newtonSteps(p, model, tol, maxSteps, nullptr);
 }
 
 template <int D>
@@ -181,28 +285,25 @@ RelaxReport relaxFixedCell(Packing<D>& p, const RelaxOptions& opt) {
     RelaxReport rep;
     PackingModel<D> model(opt.skin);
     std::string stages = "fire";
-    const int rounds = opt.newton ? 4 : 1;
-    for (int round = 0; round < rounds; ++round) {
-        const double tol = opt.newton ? std::max(opt.forceTol, opt.newtonSwitch) : opt.forceTol;
+    // Stages: FIRE down to a switch tolerance, then Newton; if Newton cannot finish
+    // (contacts still changing), FIRE goes 100x further down and Newton tries again.
+    std::vector<double> switches;
+    if (opt.newton)
+        for (double sw = opt.newtonSwitch; sw > opt.forceTol; sw *= 1e-2) switches.push_back(sw);
+    switches.push_back(opt.forceTol);
+    for (double tol : switches) {
         FixedCellObjective<D> obj(p, model, tol);
         VecX x = flat<D>(p.positions);
         const auto fr = fire(obj, x, opt.fire, {}, opt.progress);
         p.positions = Eigen::Map<const Points<D>>(x.data(), D, p.size());
         rep.iterations += fr.iterations;
-        if (!opt.newton) break;
-        rep.newtonSteps += newtonPolish(p, model, opt.forceTol, opt.newtonMaxSteps);
-        if (rep.newtonSteps > 0 && stages.find("newton") == std::string::npos) stages += "+newton";
+        if (tol <= opt.forceTol || !opt.newton) break;
+        const int ns = newtonPolish(p, model, opt.forceTol, opt.newtonMaxSteps);
+        rep.newtonSteps += ns;
+        if (ns > 0 && stages.find("newton") == std::string::npos) stages += "+newton";
         Points<D> f;
         model.compute(p, &f);
         if (f.cwiseAbs().maxCoeff() < opt.forceTol) break;
-        // Newton could not finish (contact changes, rattlers): FIRE all the way down.
-        FixedCellObjective<D> fin(p, model, opt.forceTol);
-        x = flat<D>(p.positions);
-        const auto fr2 = fire(fin, x, opt.fire, {}, opt.progress);
-        p.positions = Eigen::Map<const Points<D>>(x.data(), D, p.size());
-        rep.iterations += fr2.iterations;
-        stages += "+fire";
-        break;
     }
     fillReport(rep, p, model);
     rep.stages = stages;
@@ -218,44 +319,45 @@ RelaxReport relaxToPressure(Packing<D>& p, const PressureOptions& po, const Rela
         PackingModel<D> model(opt.skin);
         const double N = static_cast<double>(p.size());
         std::string stages = "enthalpy-fire";
-        for (int round = 0; round < 6; ++round) {
-            // Coarse stage with the cell free, then fixed-cell polish; repeat if the
-            // polish moved the pressure out of tolerance.
-            const double tol = opt.newton ? std::max(opt.forceTol, opt.newtonSwitch) : opt.forceTol;
-            EnthalpyObjective<D> obj(p, model, tol, po, 0.5 * po.relTol);
+        auto done = [&]() {
+            Points<D> f;
+            const auto st = model.compute(p, &f);
+            const double q = 0.5 * (st.stress(0, 0) - st.stress(1, 1));
+            return f.cwiseAbs().maxCoeff() < opt.forceTol &&
+                   std::abs(st.pressure() - po.target) <= po.relTol * po.target &&
+                   std::abs(q - po.shearTarget) <= po.relTol * po.target;
+        };
+        // Stages as at fixed cell: enthalpy FIRE (cell strains free, own FIRE state, mass
+        // ~ N^2, velocity cap) to a switch tolerance with the stress near the target, then
+        // Newton on positions and cell strains together; tighter FIRE if Newton fails.
+        std::vector<double> switches;
+        if (opt.newton)
+            for (double sw = opt.newtonSwitch; sw > opt.forceTol; sw *= 1e-2) switches.push_back(sw);
+        switches.push_back(opt.forceTol);
+        for (double tol : switches) {
+            const bool last = tol <= opt.forceTol || !opt.newton;
+            EnthalpyObjective<D> obj(p, model, tol, po, last ? 0.5 * po.relTol : 1e-2);
             VecX x(D * p.size() + 2);
             x.head(D * p.size()) = flat<D>(p.positions);
             x.tail(2).setZero();
             std::vector<FireBlock> blocks = {{0, D * p.size(), 1.0},
                                              {D * p.size(), 2, po.cellMassFactor * N * N, po.cellVmax}};
             const auto fr = fire(obj, x, opt.fire, blocks, opt.progress);
+            obj.rebase(x);
             p.positions = Eigen::Map<const Points<D>>(x.data(), D, p.size());
             rep.iterations += fr.iterations;
-            if (opt.newton) {
-                const int ns = newtonPolish(p, model, opt.forceTol, opt.newtonMaxSteps);
-                rep.newtonSteps += ns;
-                if (ns > 0 && stages.find("newton") == std::string::npos) stages += "+newton";
-            }
+            if (last) break;
+            const int ns = newtonSteps(p, model, opt.forceTol, opt.newtonMaxSteps, &po);
+            rep.newtonSteps += ns;
+            if (ns > 0 && stages.find("newton") == std::string::npos) stages += "+newton";
+            if (done()) break;
+        }
+        if (!done()) {
             Points<D> f;
             const auto st = model.compute(p, &f);
-            const double q = 0.5 * (st.stress(0, 0) - st.stress(1, 1));
-            const bool forcesOk = f.cwiseAbs().maxCoeff() < opt.forceTol;
-            const bool stressOk = std::abs(st.pressure() - po.target) <= po.relTol * po.target &&
-                                  std::abs(q - po.shearTarget) <= po.relTol * po.target;
-            if (forcesOk && stressOk) break;
-            if (stressOk && !forcesOk) {
-                // finish the forces at fixed cell, then re-check the pressure
-                RelaxOptions o2 = opt;
-                const auto r2 = relaxFixedCell(p, o2);
-                rep.iterations += r2.iterations;
-                rep.newtonSteps += r2.newtonSteps;
-                const auto st2 = model.compute(p, &f);
-                if (std::abs(st2.pressure() - po.target) <= po.relTol * po.target) break;
-            }
-            if (round == 5)
-                throw ConvergenceError(fmt::format(
-                    "stress control did not reach the target: pressure {:.6e} (target {:.6e}), max |force| {:.3e}",
-                    st.pressure(), po.target, f.cwiseAbs().maxCoeff()));
+            throw ConvergenceError(fmt::format(
+                "stress control did not reach the target: pressure {:.6e} (target {:.6e}), max |force| {:.3e}",
+                st.pressure(), po.target, f.cwiseAbs().maxCoeff()));
         }
         fillReport(rep, p, model);
         rep.stages = stages;

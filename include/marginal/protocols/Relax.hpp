@@ -23,7 +23,7 @@ struct RelaxOptions {
     double forceTol = 1e-10;        ///< stop when max |force component| < forceTol
     FireParams fire;                ///< FIRE parameters (thesis defaults)
     bool newton = true;             ///< finish with Newton steps
-    double newtonSwitch = 1e-6;     ///< switch to Newton below this max |force|
+    double newtonSwitch = 1e-5;     ///< first switch to Newton below this max |force| (then 100x lower)
     int newtonMaxSteps = 30;
     double skin = 0.3;              ///< Verlet skin
     FireProgress progress;          ///< called every 1000 FIRE iterations

@@ -25,6 +25,8 @@ struct PackingState {
 template <int D>
 class PackingModel {
 public:
+    static constexpr Index kParallelThreshold = 2048;
+
     explicit PackingModel(double skin = 0.3, HarmonicContact contact = {})
         : m_list(skin), m_contact(contact) {}
 
@@ -39,7 +41,9 @@ public:
         const auto& off = m_list.offsets();
         const auto& nbr = m_list.neighbours();
         const double k = m_contact.k;
-#pragma omp parallel for schedule(static)
+        // NOTE: threads only pay above a few thousand particles (per-step work ~ 10 us per
+        // 1000 particles); below that the fork/join cost dominates.
+#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
         for (Index i = 0; i < n; ++i) {
             Vec<D> f = Vec<D>::Zero();
             Mat<D> w = Mat<D>::Zero();

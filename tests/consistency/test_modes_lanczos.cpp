@@ -1,0 +1,189 @@
+// The iterative routes against the dense decomposition (second, independent routes):
+//  - Lanczos quadrature: the first 2m moments of the Gauss rule equal b^T K^j b from the
+//    dense eigenpairs, and Gauss / Gauss-Radau bracket b^T K^+ b;
+//  - shift-invert Lanczos: the lowest modes equal the dense ones to 1e-9 (N = 1024,
+//    sigma = 0 through the pinned factorization and sigma < 0 with projection);
+//  - stochastic Lanczos quadrature: the DOS within its stated error estimate;
+//  - the Lanczos route of analyzeModes: G bracket contains the Schur complement.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "marginal/io/SystemFile.hpp"
+#include "marginal/modes/Modes.hpp"
+#include "marginal/protocols/Relax.hpp"
+
+using namespace marginal;
+
+namespace {
+
+InteractionTerms<2> loadTerms(const std::string& name) {
+    const auto f = io::read(std::string(MARGINAL_REFERENCE_DIR) + "/" + name);
+    return f.isPacking() ? termsOf(f.packing()) : termsOf(f.network());
+}
+
+struct Dense {
+    VecX lambda;
+    MatX V;
+};
+
+Dense denseModes(const ModeProblem<2>& p) {
+    MatX A = MatX(p.K);
+    const VecX w = symmetricEigen(A);
+    const Index M = p.modeCount();
+    return {w.tail(M), A.rightCols(M)};
+}
+
+LinearOperator opOf(const ModeProblem<2>& p) {
+    return [&p](const VecX& x, VecX& y) { y.noalias() = p.K * x; };
+}
+
+}  // namespace
+
+TEST(ModesLanczos, GaussRuleMomentsEqualDenseMoments) {
+    const ModeProblem<2> p = buildModeProblem<2>(loadTerms("packing-N128-p1e-3.txt"), true);
+    const Dense d = denseModes(p);
+    const VecX b = p.coupling(ModeProblem<2>::kSimpleShear);
+    const VecX Lam2 = (d.V.transpose() * b).array().square();
+    for (bool reorth : {true, false}) {
+        LanczosOptions lo;
+        lo.steps = 12;
+        lo.reorthogonalize = reorth;
+        lo.projectTranslations = 2;
+        const LanczosResult l = lanczos(opOf(p), b, lo);
+        ASSERT_EQ(l.steps(), 12);
+        const Quadrature q = gaussQuadrature(l);
+        EXPECT_NEAR(q.weights.sum(), b.squaredNorm(), 1e-12 * b.squaredNorm());
+        for (int j = 0; j < 2 * lo.steps; ++j) {
+            const double exact = (Lam2.array() * d.lambda.array().pow(j)).sum();
+            const double gauss = (q.weights.array() * q.nodes.array().pow(j)).sum();
+            EXPECT_NEAR(gauss, exact, 1e-10 * std::abs(exact)) << "moment " << j << " reorth " << reorth;
+        }
+        // Gauss (lower) and Gauss-Radau (upper) bracket b^T K^+ b
+        const double inv = (Lam2.array() / d.lambda.array()).sum();
+        const InverseBounds ib = inverseMomentBounds(l, d.lambda[0] * (1.0 - 1e-9));
+        EXPECT_LE(ib.lower, inv * (1 + 1e-12));
+        EXPECT_GE(ib.upper, inv * (1 - 1e-12));
+        EXPECT_LT(ib.lower, inv * (1 - 1e-6));  // 12 steps do not converge the inverse moment
+        EXPECT_LT(ib.lower, ib.upper);
+    }
+}
+
+TEST(ModesLanczos, FullLanczosReproducesTheMeasure) {
+    // with reorthogonalization and m = n - 2 steps the quadrature is the measure itself
+    const ModeProblem<2> p = buildModeProblem<2>(loadTerms("packing-N64-p1e-2.txt"), false);
+    const Dense d = denseModes(p);
+    const VecX b = p.coupling(ModeProblem<2>::kSimpleShear);
+    LanczosOptions lo;
+    lo.steps = p.modeCount();
+    lo.projectTranslations = 2;
+    const Quadrature q = gaussQuadrature(lanczos(opOf(p), b, lo));
+    ASSERT_EQ(q.nodes.size(), d.lambda.size());
+    for (Index n = 0; n < q.nodes.size(); ++n) EXPECT_NEAR(q.nodes[n], d.lambda[n], 1e-10);
+    const double inv = ((d.V.transpose() * b).array().square() / d.lambda.array()).sum();
+    EXPECT_NEAR((q.weights.array() / q.nodes.array()).sum(), inv, 1e-9 * inv);
+}
+
+TEST(ModesLanczos, SlqDosWithinErrorEstimate) {
+    const ModeProblem<2> p = buildModeProblem<2>(loadTerms("packing-N128-p1e-3.txt"), true);
+    const Dense d = denseModes(p);
+    const Index M = d.lambda.size();
+    const VecX omega = d.lambda.cwiseSqrt();
+    const VecX edges = binEdges(omega[0], omega[M - 1], 20, BinScale::Log);
+    const VecX exact = binDensity({omega, VecX::Constant(M, 1.0 / M)}, edges);
+    SlqOptions so;
+    so.vectors = 40;
+    so.steps = 80;
+    so.reorthogonalize = true;
+    const SlqResult r = stochasticLanczosQuadrature(opOf(p), p.dofs(), 2, so);
+    EXPECT_EQ(r.matvecs, 40 * 80);
+    const BinnedEstimate e = binLanczosMeasures(r.runs, 1.0 / M, edges);
+    Index within = 0, resolved = 0;
+    double errMass = 0.0, mass = 0.0;
+    EXPECT_NEAR(e.resolution, 0.5 * 3.141592653589793 * omega[M - 1] / 80, 1e-6);
+    for (Index b = 0; b < exact.size(); ++b) {
+        mass += exact[b] * (edges[b + 1] - edges[b]);
+        if (!e.resolved[b]) continue;
+        ++resolved;
+        const double diff = std::abs(e.density[b] - exact[b]);
+        within += diff <= e.error[b];
+        EXPECT_LE(diff, 2.0 * e.error[b]) << "bin " << b;  // never far outside
+        EXPECT_GT(e.error[b], 0.0);
+        errMass += e.error[b] * (edges[b + 1] - edges[b]);
+    }
+    EXPECT_GE(resolved, 10);
+    EXPECT_GE(within, resolved * 9 / 10) << "fewer than 90% of the resolved bins within the stated error";
+    // the error estimate is not vacuous
+    EXPECT_LT(errMass, 0.3 * mass);
+    EXPECT_NEAR(mass, 1.0, 1e-12);
+}
+
+// The Chebyshev-Markov-Stieltjes bound holds for each vector's own spectral measure.
+TEST(ModesLanczos, QuadratureBinBoundIsRigorous) {
+    const ModeProblem<2> p = buildModeProblem<2>(loadTerms("packing-N128-p1e-3.txt"), false);
+    const Dense d = denseModes(p);
+    const VecX omega = d.lambda.cwiseSqrt();
+    const VecX edges = binEdges(omega[0] * 0.99, omega[omega.size() - 1] * 1.01, 30, BinScale::Log);
+    VecX z = p.coupling(ModeProblem<2>::kPureShear);
+    for (Index steps : {8, 25}) {
+        LanczosOptions lo;
+        lo.steps = steps;
+        lo.projectTranslations = 2;
+        const Quadrature q = gaussQuadrature(lanczos(opOf(p), z, lo));
+        const VecX approx = binMass({q.nodes.cwiseSqrt(), q.weights}, edges);
+        const VecX exact = binMass({omega, (d.V.transpose() * z).array().square()}, edges);
+        const VecX bound = quadratureBinBound(q.nodes, q.weights, edges);
+        for (Index b = 0; b < exact.size(); ++b)
+            EXPECT_LE(std::abs(approx[b] - exact[b]), bound[b] * (1 + 1e-9) + 1e-12) << "bin " << b;
+    }
+}
+
+TEST(ModesLanczos, LanczosRouteBracketsSchurComplement) {
+    const auto terms = loadTerms("packing-N128-p1e-3.txt");
+    ModesOptions o;
+    o.method = ModesMethod::Lanczos;
+    o.lowest.k = 8;
+    o.measureSteps = 60;
+    o.slq.vectors = 4;
+    o.slq.steps = 40;
+    const auto a = analyzeModes<2>(terms, o);
+    ASSERT_FALSE(a.floppy);
+    EXPECT_EQ(a.method, "lanczos");
+    EXPECT_LE(a.G.fromModesLower, a.G.direct * (1 + 1e-10));
+    EXPECT_GE(a.G.fromModesUpper, a.G.direct * (1 - 1e-10));
+    o.method = ModesMethod::Dense;
+    const auto dn = analyzeModes<2>(terms, o);
+    for (Index n = 0; n < 8; ++n) {
+        EXPECT_NEAR(a.omega[n], dn.omega[n], 1e-10 * dn.omega[n]);
+        EXPECT_NEAR(std::abs(a.couplings(n, 0)), std::abs(dn.couplings(n, 0)), 1e-8);
+        EXPECT_NEAR(a.participation[n], dn.participation[n], 1e-8);
+        EXPECT_NEAR(a.gruneisen[n], dn.gruneisen[n], 1e-7 * std::max(1.0, std::abs(dn.gruneisen[n])));
+    }
+}
+
+// N = 1024 packing prepared here (random bidisperse start, relaxed to p = 1e-2): the
+// lowest 12 modes from shift-invert Lanczos equal the dense ones to 1e-9.
+TEST(ModesLanczos, ShiftInvertLowestModesEqualDenseN1024Slow) {
+    Packing<2> pk = randomBidisperse<2>(1024, 0.88, 3);
+    PressureOptions po;
+    po.target = 1e-2;
+    relaxToPressure(pk, po, RelaxOptions{});
+    const ModeProblem<2> p = buildModeProblem<2>(termsOf(pk), true);
+    const Dense d = denseModes(p);
+    for (double sigma : {0.0, -1e-3}) {
+        LowestModesOptions lo;
+        lo.k = 12;
+        lo.sigma = sigma;
+        const LowestModes l = lowestModes(p, lo);
+        ASSERT_EQ(l.eigenvalues.size(), 12);
+        EXPECT_LT(l.maxResidual, 1e-10);
+        for (Index n = 0; n < 12; ++n) {
+            EXPECT_NEAR(l.eigenvalues[n], d.lambda[n], 1e-9 * d.lambda[n]) << "sigma " << sigma << " mode " << n;
+            const double gapBelow = n > 0 ? d.lambda[n] - d.lambda[n - 1] : d.lambda[n];
+            const double gapAbove = d.lambda[n + 1] - d.lambda[n];
+            if (std::min(gapBelow, gapAbove) > 1e-4 * d.lambda[n]) {
+                EXPECT_GT(std::abs(l.vectors.col(n).dot(d.V.col(n))), 1.0 - 1e-9) << "mode " << n;
+            }
+        }
+    }
+}

@@ -2,6 +2,7 @@
 #include "marginal/io/Export.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 
 namespace marginal::io {
@@ -11,9 +12,14 @@ std::string num(double v) { return fmt::format("{:.17g}", v); }
 }  // namespace
 
 std::string formatLammps(const Packing<2>& p) {
-    const auto& h = p.cell.matrix();
-    MARGINAL_CHECK(h(1, 0) == 0.0,
-                   "LAMMPS export needs an upper-triangular cell (h21 = 0); this cell has h21 = {}", h(1, 0));
+    const auto& h0 = p.cell.matrix();
+    MARGINAL_CHECK(h0(1, 0) == 0.0,
+                   "LAMMPS export needs an upper-triangular cell (h21 = 0); this cell has h21 = {}", h0(1, 0));
+    // LAMMPS wants the tilt xy in [-Lx/2, Lx/2]. Adding a multiple of the first lattice
+    // vector to the second describes the same periodic lattice, so reduce the tilt that way.
+    Mat<2> h = h0;
+    h(0, 1) -= std::nearbyint(h(0, 1) / h(0, 0)) * h(0, 0);
+    const Cell<2> cell(h);
     // atom types by radius, ascending (small = 1)
     std::map<double, int> types;
     for (Index i = 0; i < p.size(); ++i) types.emplace(p.radii[i], 0);
@@ -25,7 +31,7 @@ std::string formatLammps(const Packing<2>& p) {
     if (h(0, 1) != 0.0) out += fmt::format("{} 0 0 xy xz yz\n", num(h(0, 1)));
     out += "\nAtoms # sphere\n\n";
     for (Index i = 0; i < p.size(); ++i) {
-        const Vec<2> x = p.cell.wrap(p.positions.col(i));
+        const Vec<2> x = cell.wrap(p.positions.col(i));
         // id type diameter density x y z  (density 1: masses do not matter for minimization)
         out += fmt::format("{} {} {} 1 {} {} 0\n", i + 1, types[p.radii[i]], num(2.0 * p.radii[i]), num(x[0]), num(x[1]));
     }

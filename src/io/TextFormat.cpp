@@ -32,6 +32,10 @@ public:
         }
     }
     bool done() const { return m_pos >= m_lines.size(); }
+    /// Number of (non-comment, non-blank) lines not read yet.
+    std::size_t remaining() const { return m_lines.size() - m_pos; }
+    /// First token of the next line, without consuming it ("" at the end).
+    std::string peekWord() const { return done() ? std::string() : m_lines[m_pos].toks[0]; }
     [[noreturn]] void fail(const std::string& what, int line = -1) const {
         if (line < 0) line = done() ? (m_lines.empty() ? 1 : m_lines.back().no) : m_lines[m_pos].no;
         throw Error(fmt::format("{}:{}: {}", m_name, line, what));
@@ -43,10 +47,11 @@ public:
     }
     int lastLine() const { return m_last; }
     double number(const std::string& tok, const std::string& what) const {
-        errno = 0;
+        // NOTE: no errno test: strtod sets ERANGE also for subnormal results, which are
+        // valid (and must round-trip); overflow gives +-inf, rejected by isfinite.
         char* end = nullptr;
         const double v = std::strtod(tok.c_str(), &end);
-        if (end == tok.c_str() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
+        if (end == tok.c_str() || *end != '\0' || !std::isfinite(v))
             fail(fmt::format("expected a number for {}, got '{}'", what, tok), m_last);
         return v;
     }
@@ -97,10 +102,16 @@ void readHeader(Lines& in, const std::string& magic) {
     if (dim != 2) in.fail(fmt::format("dimension {} is not supported yet (only 2)", dim), in.lastLine());
 }
 
+// "key count" line; the count must not exceed the lines left in the file, so a truncated
+// file or a wrong count is reported at the count line before anything is allocated.
 Index readCount(Lines& in, const std::string& key, bool allowZero) {
     const auto& t = in.keyword(key, 1);
     const long n = in.integer(t[1], key + " count");
     if (n < (allowZero ? 0 : 1)) in.fail(fmt::format("'{}' count must be {} (got {})", key, allowZero ? ">= 0" : ">= 1", n), in.lastLine());
+    if (static_cast<std::size_t>(n) > in.remaining())
+        in.fail(fmt::format("'{} {}' but only {} line(s) follow (truncated file or wrong count?)", key, n,
+                            in.remaining()),
+                in.lastLine());
     return n;
 }
 
@@ -119,7 +130,7 @@ Packing<2> parsePacking(Lines& in) {
         p.radii[i] = in.number(t[2], "radius");
         if (!(p.radii[i] > 0.0)) in.fail(fmt::format("radius must be positive (got {})", p.radii[i]), in.lastLine());
     }
-    if (!in.done()) in.fail("unexpected content after the last particle");
+    if (!in.done()) in.fail(fmt::format("unexpected content after the {} particle(s) (wrong count?)", n));
     return p;
 }
 
@@ -144,8 +155,10 @@ Network<2> parseNetwork(Lines& in) {
         bond.i = in.integer(t[0], "i");
         bond.j = in.integer(t[1], "j");
         if (bond.i < 0 || bond.i >= n || bond.j < 0 || bond.j >= n)
-            in.fail(fmt::format("bond node index out of range 0..{}", n - 1), in.lastLine());
-        if (bond.i == bond.j && t.size() == 4) in.fail("bond joins a node to itself", in.lastLine());
+            in.fail(fmt::format("bond joins nodes ({}, {}), expected indices in 0..{}", bond.i, bond.j, n - 1),
+                    in.lastLine());
+        const bool zeroImage = t.size() == 4 || (in.integer(t[4], "nx") == 0 && in.integer(t[5], "ny") == 0);
+        if (bond.i == bond.j && zeroImage) in.fail("bond joins a node to itself (same periodic image)", in.lastLine());
         bond.restLength = in.number(t[2], "rest_length");
         bond.stiffness = in.number(t[3], "stiffness");
         if (bond.restLength < 0.0) in.fail("rest_length must be >= 0", in.lastLine());
@@ -157,6 +170,8 @@ Network<2> parseNetwork(Lines& in) {
         }
         net.bonds.push_back(bond);
     }
+    if (!in.done() && in.peekWord() != "angles")
+        in.fail(fmt::format("unexpected content after the {} bond(s): expected 'angles' or the end of the file", nb));
     if (!in.done()) {
         const Index na = readCount(in, "angles", true);
         for (Index a = 0; a < na; ++a) {
@@ -167,9 +182,12 @@ Network<2> parseNetwork(Lines& in) {
             an.j = in.integer(t[1], "j");
             an.k = in.integer(t[2], "k");
             for (Index v : {an.i, an.j, an.k})
-                if (v < 0 || v >= n) in.fail(fmt::format("angle node index out of range 0..{}", n - 1), in.lastLine());
+                if (v < 0 || v >= n)
+                    in.fail(fmt::format("angle node index {} out of range, expected 0..{}", v, n - 1), in.lastLine());
+            if (an.i == an.j || an.k == an.j) in.fail("angle vertex j must differ from i and k", in.lastLine());
             an.kappa = in.number(t[3], "kappa");
             an.theta0 = in.number(t[4], "theta0");
+            if (an.kappa < 0.0) in.fail("kappa must be >= 0", in.lastLine());
             net.angles.push_back(an);
         }
     }

@@ -64,10 +64,13 @@ void marginal::io::writeAtomic(const std::filesystem::path& path, F&& writer) {
     const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
     MARGINAL_CHECK(fs::is_directory(dir), "cannot write {}: directory {} does not exist", path.string(),
                    dir.string());
+    MARGINAL_CHECK(!fs::is_directory(path), "cannot write {}: it is a directory", path.string());
     const fs::path tmp = dir / fmt::format(".{}.tmp{}", path.filename().string(), ::getpid());
     try {
         writer(tmp);
-        fs::rename(tmp, path);
+        std::error_code ec;
+        fs::rename(tmp, path, ec);
+        MARGINAL_CHECK(!ec, "cannot write {}: {}", path.string(), ec.message());
     } catch (...) {
         std::error_code ec;
         fs::remove(tmp, ec);

@@ -13,7 +13,7 @@ struct RelaxArgs {
     double tol = 1e-10;
     bool fire2 = false;
     bool noNewton = false;
-    std::string route = "cell";
+    std::string route = "steps";
     long maxIter = 5'000'000;
     double pressureTol = 1e-3;
     bool json = false;

@@ -33,7 +33,7 @@ struct PressureOptions {
     double target = 1e-3;           ///< target pressure p_t (> 0)
     double shearTarget = 0.0;       ///< target q_t (pure shear stress), route Cell only
     double relTol = 1e-3;           ///< |p - p_t| <= relTol * p_t
-    enum class Route { Cell, Steps } route = Route::Cell;
+    enum class Route { Cell, Steps } route = Route::Steps;
     double cellMassFactor = 1.0;    ///< cell mass = cellMassFactor * N^2
     double cellVmax = 0.1;          ///< cap on the cell-strain velocity
     int maxSteps = 200;             ///< route Steps: volume steps

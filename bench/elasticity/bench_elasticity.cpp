@@ -1,0 +1,337 @@
+// Benchmark of the exact elasticity tensor (issue 3): marginal's route (assembly of the
+// extended Hessian, supernodal CHOLMOD with the better of AMD / METIS, all strain
+// right-hand sides in one solve, Schur complement C = (K_ee - K_pe^T K_pp^-1 K_pe) / V,
+// SPEC 4, thesis 2.23) against the thesis's solver, Eigen's SimplicialLDLT, applied to
+// the very same K_pp and K_pe in the same program. Both must give the same C to 1e-10
+// (relative to max |C_ij|) or the program fails.
+//
+// Sub-commands:
+//   compare IN   the side-by-side timing (the N = 65536 benchmark), with CHOLMOD's flop
+//                counts for AMD and METIS, achieved GFLOP/s and the BLAS actually linked;
+//   tile IN      write a k x k periodic tiling of a packing (a valid equilibrium with the
+//                same contact structure), the cheap way to build large test systems;
+//   moduli IN    time one elasticity computation (what `marginal moduli` does), print
+//                one JSON line with G, K, z, floppy, the timings and the peak RSS.
+// The moduli of a tiling equal those of its tile exactly (the response of a periodic
+// system is periodic with the tile), which `moduli --expect-from TILE` checks.
+#include <dlfcn.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+#include <Eigen/SparseCholesky>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <omp.h>
+
+#include "marginal/io/SystemFile.hpp"
+#include "marginal/linear/Elasticity.hpp"
+
+extern "C" {
+// OpenBLAS's introspection API (cblas.h of libopenblas); declared here so the program
+// also links where the header is not installed.
+char* openblas_get_config(void);
+char* openblas_get_corename(void);
+int openblas_get_num_threads(void);
+int openblas_get_parallel(void);
+}
+
+namespace {
+
+using namespace marginal;
+
+double now() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+double peakRssGiB() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return static_cast<double>(u.ru_maxrss) / (1024.0 * 1024.0);  // ru_maxrss in KiB
+}
+
+/// The shared object that the dynamic linker resolved a symbol to (which BLAS runs).
+std::string libraryOf(const char* symbol) {
+    void* f = dlsym(RTLD_DEFAULT, symbol);
+    Dl_info info{};
+    if (f && dladdr(f, &info) && info.dli_fname) return info.dli_fname;
+    return "(unresolved)";
+}
+
+nlohmann::json blasInfo() {
+    nlohmann::json j;
+    j["openblas_config"] = openblas_get_config();
+    j["openblas_corename"] = openblas_get_corename();
+    j["openblas_threads"] = openblas_get_num_threads();
+    j["openblas_parallel"] = openblas_get_parallel();  // 0 sequential, 1 pthreads, 2 OpenMP
+    j["dgemm_from"] = libraryOf("dgemm_");
+    j["dsyrk_from"] = libraryOf("dsyrk_");
+    j["dpotrf_from"] = libraryOf("dpotrf_");
+    const char* ct = std::getenv("OPENBLAS_CORETYPE");
+    j["OPENBLAS_CORETYPE"] = ct ? ct : "";
+    j["omp_max_threads"] = omp_get_max_threads();
+    j["cores"] = std::thread::hardware_concurrency();
+    return j;
+}
+
+Packing<2> readPacking(const std::string& path) {
+    auto f = io::read(path);
+    MARGINAL_CHECK(f.isPacking(), "{}: expected a packing, found a network", path);
+    return f.packing();
+}
+
+/// k x k periodic tiling: cell h -> k h, copies of the wrapped positions shifted by the
+/// lattice vectors (positions may lie in any image, so each is wrapped first).
+Packing<2> tile(const Packing<2>& p, int k) {
+    const Index n = p.size();
+    Packing<2> t;
+    const Mat<2>& h = p.cell.matrix();
+    t.cell = Cell<2>(h * static_cast<double>(k));
+    t.positions.resize(2, n * k * k);
+    t.radii.resize(n * k * k);
+    Index q = 0;
+    for (int a = 0; a < k; ++a)
+        for (int b = 0; b < k; ++b) {
+            const Vec<2> shift = h * Vec<2>(a, b);
+            for (Index i = 0; i < n; ++i, ++q) {
+                t.positions.col(q) = p.cell.wrap(p.positions.col(i)) + shift;
+                t.radii[q] = p.radii[i];
+            }
+        }
+    return t;
+}
+
+/// The thesis's route on the same matrices: Eigen SimplicialLDLT (AMD ordering) of K_pp,
+/// all strain columns solved, Schur complement. Returns the [m, m] Schur complement / V.
+struct EigenRun {
+    MatX schur;
+    double factorSeconds = 0.0, solveSeconds = 0.0;
+    double nnzL = 0.0;
+};
+
+EigenRun eigenSchur(const HessianBlocks& H) {
+    EigenRun r;
+    const double t0 = now();
+    Eigen::SimplicialLDLT<SparseMat, Eigen::Upper> ldlt;
+    ldlt.compute(H.Kpp);
+    MARGINAL_CHECK(ldlt.info() == Eigen::Success, "Eigen SimplicialLDLT failed on K_pp");
+    const double t1 = now();
+    const MatX X = ldlt.solve(H.Kpe);
+    r.schur = (H.Kee - H.Kpe.transpose() * X) / H.volume;
+    r.factorSeconds = t1 - t0;
+    r.solveSeconds = now() - t1;
+    r.nnzL = static_cast<double>(ldlt.matrixL().nestedExpression().nonZeros());
+    return r;
+}
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const size_t m = v.size() / 2;
+    return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+int compare(const std::string& in, int repeat, bool json) {
+    const Packing<2> p = readPacking(in);
+    const double tc = now();
+    const auto terms = termsOf(p);
+    const double contactSeconds = now() - tc;
+    ElasticityOptions opt;
+    opt.computeCompliance = false;  // C only: one factorization, as in the Eigen route
+    const auto strains = StrainColumns<2>::voigtAndSimpleShear();
+
+    std::vector<double> tm, tmFactor, te, teFactor, teAssemble;
+    ElasticityResult<2> res;
+    EigenRun er;
+    for (int r = 0; r < repeat; ++r) {
+        // marginal: the whole C tensor (assembly + CHOLMOD analyze/factorize + solves)
+        res = elasticity<2>(terms, opt);
+        MARGINAL_CHECK(!res.floppy, "{}: the packing is floppy; no benchmark", in);
+        tm.push_back(res.seconds);
+        tmFactor.push_back(res.cholesky.analyzeSeconds + res.cholesky.factorSeconds);
+        // Eigen: the same assembly, then SimplicialLDLT on the same K_pp
+        const double t0 = now();
+        const auto red = assemble<2>(terms, strains, opt.assemble);
+        const double ta = now() - t0;
+        er = eigenSchur(red.blocks);
+        te.push_back(now() - t0);
+        teFactor.push_back(er.factorSeconds);
+        teAssemble.push_back(ta);
+    }
+    const MatX Ce = er.schur.topLeftCorner(kVoigt<2>, kVoigt<2>);
+    const MatX Cm = res.C;
+    const double scale = Cm.cwiseAbs().maxCoeff();
+    const double diffC = (0.5 * (Ce + Ce.transpose()) - Cm).cwiseAbs().maxCoeff() / scale;
+    const double diffGs = std::abs(er.schur(kVoigt<2>, kVoigt<2>) - res.G_simple_shear) / scale;
+
+    const auto& cs = res.cholesky;
+    nlohmann::json j;
+    j["input"] = in;
+    j["n"] = p.size();
+    j["n_dofs"] = res.hessian.blocks.Kpp.rows();
+    j["nnz_Kpp_upper"] = res.hessian.blocks.Kpp.nonZeros();
+    j["n_rattlers"] = res.nRattlers;
+    j["n_contacts"] = res.nContacts;
+    j["pressure"] = res.pressure;
+    j["z"] = res.z;
+    j["G"] = res.G;
+    j["K"] = res.K;
+    j["repeat"] = repeat;
+    j["contact_detection_seconds"] = contactSeconds;
+    j["marginal_seconds_min"] = *std::min_element(tm.begin(), tm.end());
+    j["marginal_seconds_median"] = median(tm);
+    j["marginal_factor_seconds_median"] = median(tmFactor);
+    j["cholmod_analyze_seconds"] = cs.analyzeSeconds;
+    j["cholmod_factorize_seconds"] = cs.factorSeconds;
+    j["eigen_seconds_min"] = *std::min_element(te.begin(), te.end());
+    j["eigen_seconds_median"] = median(te);
+    j["eigen_factor_seconds_median"] = median(teFactor);
+    j["assembly_seconds_median"] = median(teAssemble);
+    j["ratio_total"] = median(te) / median(tm);
+    j["ratio_factor"] = median(teFactor) / median(tmFactor);
+    j["cholmod_ordering"] = cs.ordering;
+    j["cholmod_flops_amd"] = cs.flopsAmd;
+    j["cholmod_flops_metis"] = cs.flopsMetis;
+    j["cholmod_flops"] = cs.flops;
+    j["cholmod_nnzL"] = cs.nnzL;
+    j["eigen_nnzL"] = er.nnzL;
+    j["cholmod_gflops_per_s"] = cs.flops / cs.factorSeconds * 1e-9;
+    j["max_rel_diff_C"] = diffC;
+    j["max_rel_diff_G_simple_shear"] = diffGs;
+    j["blas"] = blasInfo();
+    j["peak_rss_gib"] = peakRssGiB();
+    const bool ok = diffC <= 1e-10 && diffGs <= 1e-10;
+    j["equal_C_1e-10"] = ok;
+    if (json) {
+        std::cout << j.dump() << "\n";
+    } else {
+        std::cout << fmt::format(
+            "packing            {} (N = {}, {} DOFs, {} rattlers, z = {:.4f}, p = {:.4g})\n"
+            "cores              {} (OpenMP max threads {}, OpenBLAS threads {})\n"
+            "BLAS               {} [core {}]\n"
+            "  dgemm_ from      {}\n"
+            "  OPENBLAS_CORETYPE '{}'\n"
+            "marginal (CHOLMOD) {:.3f} s median of {} (min {:.3f}; analyze {:.3f} + factorize {:.3f})\n"
+            "Eigen SimplicialLDLT {:.3f} s median (min {:.3f}; factorize {:.3f}; assembly {:.3f})\n"
+            "ratio              {:.1f}x (total), {:.1f}x (factorization only)\n"
+            "CHOLMOD flops      AMD {:.4g}, METIS {:.4g}; used {} ({:.4g} flops, nnz(L) {:.4g}; Eigen nnz(L) {:.4g})\n"
+            "achieved           {:.2f} GFLOP/s in the numeric factorization\n"
+            "C (marginal)       [{:.10g} {:.10g} {:.10g}; {:.10g} {:.10g}; {:.10g}]\n"
+            "max |C_e - C_m| / max|C| = {:.3g} (G_simple_shear {:.3g})  -> {}\n"
+            "peak RSS           {:.2f} GiB\n",
+            in, p.size(), res.hessian.blocks.Kpp.rows(), res.nRattlers, res.z, res.pressure,
+            std::thread::hardware_concurrency(), omp_get_max_threads(), openblas_get_num_threads(),
+            openblas_get_config(), openblas_get_corename(), libraryOf("dgemm_"),
+            std::getenv("OPENBLAS_CORETYPE") ? std::getenv("OPENBLAS_CORETYPE") : "", median(tm), repeat,
+            *std::min_element(tm.begin(), tm.end()), cs.analyzeSeconds, cs.factorSeconds, median(te),
+            *std::min_element(te.begin(), te.end()), median(teFactor), median(teAssemble),
+            median(te) / median(tm), median(teFactor) / median(tmFactor), cs.flopsAmd, cs.flopsMetis,
+            cs.ordering, cs.flops, cs.nnzL, er.nnzL, cs.flops / cs.factorSeconds * 1e-9, Cm(0, 0), Cm(0, 1),
+            Cm(0, 2), Cm(1, 1), Cm(1, 2), Cm(2, 2), diffC, diffGs, ok ? "EQUAL" : "MISMATCH", peakRssGiB());
+    }
+    if (!ok) {
+        std::cerr << fmt::format("bench_elasticity: C differs between CHOLMOD and SimplicialLDLT by {:.3g} > 1e-10\n",
+                                 std::max(diffC, diffGs));
+        return 1;
+    }
+    return 0;
+}
+
+int moduli(const std::string& in, int k, bool compliance, const std::string& expectFrom) {
+    const double t0 = now();
+    Packing<2> p = readPacking(in);
+    if (k > 1) p = tile(p, k);
+    const double tr = now();
+    const auto terms = termsOf(p);
+    const double tt = now();
+    ElasticityOptions opt;
+    opt.computeCompliance = compliance;
+    const auto res = elasticity<2>(terms, opt);
+    const double te = now();
+    nlohmann::json j;
+    j["input"] = in;
+    j["tile"] = k;
+    j["n"] = p.size();
+    j["n_dofs"] = res.hessian.blocks.Kpp.rows();
+    j["floppy"] = res.floppy;
+    j["n_zero_modes"] = res.nZeroModes;
+    j["G"] = res.G;
+    j["K"] = res.K;
+    j["G_simple_shear"] = res.G_simple_shear;
+    j["z"] = res.z;
+    j["pressure"] = res.pressure;
+    j["n_rattlers"] = res.nRattlers;
+    j["n_contacts"] = res.nContacts;
+    j["compliance"] = compliance;
+    j["compliance_residual"] = res.complianceResidual;
+    j["read_and_tile_seconds"] = tr - t0;
+    j["contact_detection_seconds"] = tt - tr;
+    j["elasticity_seconds"] = res.seconds;
+    j["factor_seconds"] = res.factorSeconds;
+    j["cholmod_ordering"] = res.cholesky.ordering;
+    j["cholmod_flops_amd"] = res.cholesky.flopsAmd;
+    j["cholmod_flops_metis"] = res.cholesky.flopsMetis;
+    j["cholmod_flops"] = res.cholesky.flops;
+    j["cholmod_nnzL"] = res.cholesky.nnzL;
+    j["cholmod_gflops_per_s"] =
+        res.cholesky.factorSeconds > 0 ? res.cholesky.flops / res.cholesky.factorSeconds * 1e-9 : 0.0;
+    j["total_seconds"] = te - t0;
+    j["peak_rss_gib"] = peakRssGiB();
+    int status = res.floppy ? 4 : 0;
+    if (!expectFrom.empty() && !res.floppy) {
+        // the tile's own moduli: a periodic tiling has exactly the same C
+        ElasticityOptions ro;
+        ro.computeCompliance = false;
+        const auto ref = elasticity<2>(termsOf(readPacking(expectFrom)), ro);
+        const double scale = ref.C.cwiseAbs().maxCoeff();
+        const double d = (ref.C - res.C).cwiseAbs().maxCoeff() / scale;
+        j["max_rel_diff_C_vs_tile"] = d;
+        if (!(d <= 1e-8)) status = 1;
+    }
+    std::cout << j.dump() << "\n";
+    return status;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"Benchmark of the exact elasticity tensor: marginal (CHOLMOD) vs Eigen SimplicialLDLT"};
+    app.require_subcommand(1);
+    std::string in, out, expect;
+    int repeat = 3, k = 1;
+    bool json = false, compliance = false;
+    auto* cmp = app.add_subcommand("compare", "time C by CHOLMOD and by Eigen SimplicialLDLT on the same K_pp");
+    cmp->add_option("input", in, "packing (.h5 or text)")->required();
+    cmp->add_option("--repeat", repeat, "repetitions of each route (median reported)")->capture_default_str();
+    cmp->add_flag("--json", json, "print one JSON object");
+    auto* til = app.add_subcommand("tile", "write a k x k periodic tiling of a packing");
+    til->add_option("input", in, "packing (.h5 or text)")->required();
+    til->add_option("--k", k, "tiles along each lattice vector")->required()->check(CLI::PositiveNumber);
+    til->add_option("-o,--output", out, "output file")->required();
+    auto* mod = app.add_subcommand("moduli", "time one elasticity computation, print one JSON line");
+    mod->add_option("input", in, "packing (.h5 or text)")->required();
+    mod->add_option("--tile", k, "tile the packing k x k in memory first (default 1: as read)")->capture_default_str();
+    mod->add_flag("--compliance", compliance, "also the stress-control route (second factorization), as `marginal moduli`");
+    mod->add_option("--expect-from", expect, "tile file: check C equals the tile's C to 1e-8");
+    CLI11_PARSE(app, argc, argv);
+    try {
+        if (*cmp) return compare(in, repeat, json);
+        if (*til) {
+            io::SystemFile f;
+            f.system = tile(readPacking(in), k);
+            f.parameters = {{"protocol", "tile"}, {"source", in}, {"k", k}};
+            io::write(out, f);
+            return 0;
+        }
+        if (*mod) return moduli(in, k, compliance, expect);
+    } catch (const std::exception& e) {
+        std::cerr << "bench_elasticity: " << e.what() << "\n";
+        return 1;
+    }
+    return 2;
+}

@@ -5,11 +5,43 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "marginal/linear/LinearResponse.hpp"
+
 namespace marginal {
 
 namespace {
 double now() {
     return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// Upper triangle of the extended matrix [[K_pp, K_pe], [K_ep, K_ee]] on (u, e_voigt),
+// built column by column (K_pp's columns unchanged, then one column per strain).
+SparseMat extendedMatrix(const HessianBlocks& H, Index nv) {
+    const Index n = H.Kpp.rows();
+    Index nnz = H.Kpp.nonZeros();
+    for (Index a = 0; a < nv; ++a) nnz += (H.Kpe.col(a).array() != 0.0).count() + a + 1;
+    SparseMat E(n + nv, n + nv);
+    E.resizeNonZeros(nnz);
+    int* outer = E.outerIndexPtr();
+    int* inner = E.innerIndexPtr();
+    double* val = E.valuePtr();
+    std::copy(H.Kpp.outerIndexPtr(), H.Kpp.outerIndexPtr() + n + 1, outer);
+    std::copy(H.Kpp.innerIndexPtr(), H.Kpp.innerIndexPtr() + H.Kpp.nonZeros(), inner);
+    std::copy(H.Kpp.valuePtr(), H.Kpp.valuePtr() + H.Kpp.nonZeros(), val);
+    Index pos = H.Kpp.nonZeros();
+    for (Index a = 0; a < nv; ++a) {
+        for (Index r = 0; r < n; ++r)
+            if (H.Kpe(r, a) != 0.0) {
+                inner[pos] = static_cast<int>(r);
+                val[pos++] = H.Kpe(r, a);
+            }
+        for (Index b = 0; b <= a; ++b) {
+            inner[pos] = static_cast<int>(n + b);
+            val[pos++] = H.Kee(b, a);
+        }
+        outer[n + a + 1] = static_cast<int>(pos);
+    }
+    return E;
 }
 }  // namespace
 
@@ -30,51 +62,51 @@ ElasticityResult<D> elasticity(const InteractionTerms<D>& terms, const Elasticit
     ElasticityResult<D> res;
     res.prestress = opt.assemble.prestress;
     const auto strains = StrainColumns<D>::voigtAndSimpleShear();
+    res.strainNames = strains.names;
     constexpr int nv = kVoigt<D>;
-    res.hessian = assemble<D>(terms, strains, opt.assemble);
-    const auto& H = res.hessian.blocks;
-    res.nRattlers = res.hessian.nRattlers;
-    res.nContacts = res.hessian.nContacts;
+    LinearResponse<D> resp(terms, strains, opt.assemble, opt.ordering, opt.rcondFloppy);
+    const auto& R = resp.hessian();
+    const auto& H = R.blocks;
+    res.assembleSeconds = R.seconds;
+    res.nRattlers = R.nRattlers;
+    res.nContacts = R.nContacts;
     res.nNodes = terms.nNodes;
     res.volume = H.volume;
     const Index nActive = terms.nNodes - res.nRattlers;
     res.z = nActive > 0 ? 2.0 * res.nContacts / nActive : 0.0;
-    // stress from the first derivatives of the Voigt strains: dU/de = V (sxx, syy, sxy)
-    // (the shear column is 2 e_xy, whose derivative is sigma_xy)
-    {
-        Eigen::Matrix<double, nv, 1> sv = H.dUde.head(nv) / H.volume;
-        if constexpr (D == 2) {
-            res.stress << sv[0], sv[2], sv[2], sv[1];
-        } else {
-            res.stress << sv[0], sv[5], sv[4], sv[5], sv[1], sv[3], sv[4], sv[3], sv[2];
-        }
-        res.pressure = -res.stress.trace() / D;
-    }
+    res.stress = R.stress;
+    res.pressure = -res.stress.trace() / D;
     res.C_affine = H.Kee.topLeftCorner(nv, nv) / H.volume;
     res.G_simple_shear_affine = H.Kee(nv, nv) / H.volume;
+    res.cholesky = resp.factor().stats();
+    res.factorSeconds = res.cholesky.factorSeconds;
 
+    auto finish = [&]() {
+        res.hessian = std::move(resp.hessian());
+        res.seconds = now() - t0;
+        return std::move(res);
+    };
     const Index n = H.Kpp.rows();
-    if (n == 0) {
+    if (n == 0 || !resp.rigid()) {
+        // floppy: count what makes K_pp singular (no moduli)
         res.floppy = true;
-        res.seconds = now() - t0;
-        return res;
+        if (n > 0) {
+            const auto zm = countZeroModes(H.Kpp, opt.zeroModes);
+            res.nZeroModes = zm.zero;
+            res.nNegativeModes = zm.negative;
+            res.zeroModesComplete = zm.complete;
+            res.zeroModeMethod = zm.method;
+        } else {
+            res.zeroModeMethod = "no degrees of freedom (every node a rattler, or a single node)";
+        }
+        return finish();
     }
-    SparseCholesky chol;
-    const double tf = now();
-    chol.compute(H.Kpp);
-    res.factorSeconds = now() - tf;
-    res.cholesky = chol.stats();
-    if (!chol.ok() || chol.rcond() < opt.rcondFloppy) {
-        res.floppy = true;
-        res.nZeroModes = n <= 6000 ? countZeroModesDense(H.Kpp) : -1;
-        if (res.nZeroModes == 0) res.nZeroModes = -1;  // numerically singular but not resolved
-        res.seconds = now() - t0;
-        return res;
-    }
-    const MatX X = chol.solve(H.Kpe);  // K_pp^-1 K_pe  [n, m]
+
+    const double ts = now();
+    const MatX& X = resp.strainSolution();  // K_pp^-1 K_pe  [n, m]
     const MatX schur = (H.Kee - H.Kpe.transpose() * X) / H.volume;
     res.C = schur.topLeftCorner(nv, nv);
-    res.C = 0.5 * (res.C + res.C.transpose());  // symmetric to rounding
+    res.C = 0.5 * (res.C + res.C.transpose()).eval();  // symmetric to rounding (eval: no aliasing)
     res.G_simple_shear = schur(nv, nv);
     if constexpr (D == 2) {
         res.K = 0.5 * (res.C(0, 0) + res.C(0, 1));
@@ -83,37 +115,54 @@ ElasticityResult<D> elasticity(const InteractionTerms<D>& terms, const Elasticit
         res.K = (res.C.topLeftCorner(3, 3).sum()) / 9.0;
         res.G = res.C.bottomRightCorner(3, 3).trace() / 3.0;
     }
-    if (opt.keepNonAffine) res.nonAffine = -X;
+    if (opt.keepNonAffine) {
+        res.nonAffine = -X;
+        for (Index a = 0; a < strains.size(); ++a) res.nonAffineFields.push_back(resp.nonAffine(a));
+    }
+    res.solveSeconds = now() - ts;
+
+    // stability of the strain response: eigenvalues of C
+    Eigen::SelfAdjointEigenSolver<MatX> es(res.C, Eigen::EigenvaluesOnly);
+    res.C_eigenvalues = es.eigenvalues();
+    res.C_minEigenvalue = res.C_eigenvalues[0];
+    const double cscale = std::max(res.C_eigenvalues.cwiseAbs().maxCoeff(), 1e-300);
+    res.cSingular = std::abs(res.C_minEigenvalue) <= opt.singularC * cscale;
+    res.stable = !res.cSingular && res.C_minEigenvalue > 0.0;
 
     if (opt.computeCompliance) {
-        // Extended matrix on (u, e_voigt), upper triangle: [[K_pp, K_pe], [., K_ee]].
-        SparseMat ext(n + nv, n + nv);
-        std::vector<Eigen::Triplet<double, int>> tr;
-        tr.reserve(H.Kpp.nonZeros() + n * nv + nv * nv);
-        for (int c = 0; c < H.Kpp.outerSize(); ++c)
-            for (SparseMat::InnerIterator it(H.Kpp, c); it; ++it) tr.emplace_back(it.row(), it.col(), it.value());
-        for (Index a = 0; a < nv; ++a) {
-            for (Index r = 0; r < n; ++r)
-                if (H.Kpe(r, a) != 0.0) tr.emplace_back(r, n + a, H.Kpe(r, a));
-            for (Index b = 0; b <= a; ++b) tr.emplace_back(n + b, n + a, H.Kee(b, a));
+        const double tc = now();
+        if (res.cSingular) {
+            res.complianceNote = fmt::format(
+                "no compliance: C is singular (smallest eigenvalue {:.3e}, largest {:.3e}); a strain "
+                "direction costs no energy, so stress control has no solution",
+                res.C_minEigenvalue, cscale);
+        } else {
+            const SparseMat ext = extendedMatrix(H, nv);
+            // K_pp's own fill-reducing ordering, the strain DOFs last
+            std::vector<int> perm = resp.factor().permutation();
+            for (Index a = 0; a < nv; ++a) perm.push_back(static_cast<int>(n + a));
+            const auto kind = res.stable ? SparseCholesky::Kind::Cholesky : SparseCholesky::Kind::LDLT;
+            SparseCholesky chol2(kind);
+            chol2.analyze(ext, perm);
+            if (!chol2.factorize(ext)) {
+                res.complianceNote = fmt::format("no compliance: the extended matrix failed its {} factorization",
+                                                 chol2.stats().method);
+            } else {
+                res.complianceCholesky = chol2.stats();
+                res.complianceInertia = chol2.inertia();
+                MatX rhs = MatX::Zero(n + nv, nv);
+                for (Index a = 0; a < nv; ++a) rhs(n + a, a) = H.volume;
+                const MatX sol = chol2.solve(rhs);
+                res.S = sol.bottomRows(nv);
+                res.hasCompliance = true;
+                res.complianceResidual = (res.S * res.C - MatX::Identity(nv, nv)).cwiseAbs().maxCoeff();
+                res.complianceNote = fmt::format("extended matrix, {} ({} negative pivots)", chol2.stats().method,
+                                                 res.complianceInertia.negative);
+            }
         }
-        ext.setFromTriplets(tr.begin(), tr.end());
-        SparseCholesky chol2;
-        chol2.compute(ext);
-        if (!chol2.ok()) {
-            res.floppy = true;  // C not positive definite: unstable under stress control
-            res.nZeroModes = -1;
-            res.seconds = now() - t0;
-            return res;
-        }
-        MatX rhs = MatX::Zero(n + nv, nv);
-        for (Index a = 0; a < nv; ++a) rhs(n + a, a) = H.volume;
-        const MatX sol = chol2.solve(rhs);
-        res.S = sol.bottomRows(nv);
-        res.complianceResidual = (res.S * res.C - MatX::Identity(nv, nv)).cwiseAbs().maxCoeff();
+        res.complianceSeconds = now() - tc;
     }
-    res.seconds = now() - t0;
-    return res;
+    return finish();
 }
 
 template ElasticityResult<2> elasticity<2>(const InteractionTerms<2>&, const ElasticityOptions&);

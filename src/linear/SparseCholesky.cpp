@@ -2,6 +2,7 @@
 #include "marginal/linear/SparseCholesky.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <cstring>
 
 #include <cholmod.h>
@@ -44,17 +45,31 @@ cholmod_dense viewDense(const MatX& B) {
     d.dtype = CHOLMOD_DOUBLE;
     return d;
 }
+
+const char* orderingName(int ordering) {
+    switch (ordering) {
+        case CHOLMOD_METIS: return "metis";
+        case CHOLMOD_AMD: return "amd";
+        case CHOLMOD_GIVEN: return "given";
+        default: return "other";
+    }
+}
 }  // namespace
 
 struct SparseCholesky::Impl {
     cholmod_common c;
     cholmod_factor* L = nullptr;
-    Impl() {
+    explicit Impl(Kind kind) {
         cholmod_start(&c);
         c.print = 0;
         c.error_handler = nullptr;
-        c.supernodal = CHOLMOD_SUPERNODAL;
-        c.final_ll = 1;
+        if (kind == Kind::Cholesky) {
+            c.supernodal = CHOLMOD_SUPERNODAL;
+            c.final_ll = 1;
+        } else {
+            c.supernodal = CHOLMOD_SIMPLICIAL;
+            c.final_ll = 0;
+        }
     }
     ~Impl() {
         if (L) cholmod_free_factor(&L, &c);
@@ -62,13 +77,14 @@ struct SparseCholesky::Impl {
     }
 };
 
-SparseCholesky::SparseCholesky() : m_impl(std::make_unique<Impl>()) {}
+SparseCholesky::SparseCholesky(Kind kind) : m_impl(std::make_unique<Impl>(kind)), m_kind(kind) {}
 SparseCholesky::~SparseCholesky() = default;
 
 void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering) {
     MARGINAL_CHECK(upper.rows() == upper.cols(), "Cholesky: matrix must be square");
     auto& c = m_impl->c;
     if (m_impl->L) cholmod_free_factor(&m_impl->L, &c);
+    m_ok = false;
     m_n = upper.rows();
     const double t0 = now();
     switch (ordering) {
@@ -89,14 +105,44 @@ void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering) {
     c.postorder = 1;
     cholmod_sparse A = viewUpper(upper);
     m_impl->L = cholmod_analyze(&A, &c);
+    finishAnalysis(t0);
+}
+
+void SparseCholesky::analyze(const SparseMat& upper, const std::vector<int>& permutation) {
+    MARGINAL_CHECK(upper.rows() == upper.cols(), "Cholesky: matrix must be square");
+    MARGINAL_CHECK(static_cast<Index>(permutation.size()) == upper.rows(),
+                   "Cholesky: permutation has {} entries, expected {}", permutation.size(), upper.rows());
+    auto& c = m_impl->c;
+    if (m_impl->L) cholmod_free_factor(&m_impl->L, &c);
+    m_ok = false;
+    m_n = upper.rows();
+    const double t0 = now();
+    c.nmethods = 1;
+    c.method[0].ordering = CHOLMOD_GIVEN;
+    c.postorder = 1;
+    cholmod_sparse A = viewUpper(upper);
+    std::vector<int> perm = permutation;
+    m_impl->L = cholmod_analyze_p(&A, perm.data(), nullptr, 0, &c);
+    finishAnalysis(t0);
+}
+
+void SparseCholesky::finishAnalysis(double t0) {
+    auto& c = m_impl->c;
     MARGINAL_CHECK(m_impl->L != nullptr && c.status >= CHOLMOD_OK,
                    "CHOLMOD analysis failed (status {}): out of memory?", c.status);
     m_stats = {};
     for (int k = 0; k < c.nmethods; ++k) {
-        if (c.method[k].ordering == CHOLMOD_AMD) m_stats.flopsAmd = c.method[k].fl;
-        if (c.method[k].ordering == CHOLMOD_METIS) m_stats.flopsMetis = c.method[k].fl;
+        if (c.method[k].ordering == CHOLMOD_AMD) {
+            m_stats.flopsAmd = c.method[k].fl;
+            m_stats.lnzAmd = c.method[k].lnz;
+        }
+        if (c.method[k].ordering == CHOLMOD_METIS) {
+            m_stats.flopsMetis = c.method[k].fl;
+            m_stats.lnzMetis = c.method[k].lnz;
+        }
     }
-    m_stats.ordering = c.method[c.selected].ordering == CHOLMOD_METIS ? "metis" : "amd";
+    m_stats.ordering = orderingName(c.method[c.selected].ordering);
+    m_stats.method = m_kind == Kind::Cholesky ? "supernodal LL^T" : "simplicial LDL^T";
     m_stats.flops = c.fl;
     m_stats.nnzL = c.lnz;
     m_stats.analyzeSeconds = now() - t0;
@@ -104,20 +150,53 @@ void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering) {
 
 bool SparseCholesky::factorize(const SparseMat& upper, double shift) {
     MARGINAL_CHECK(m_impl->L != nullptr, "Cholesky: factorize() before analyze()");
+    MARGINAL_CHECK(upper.rows() == m_n, "Cholesky: matrix has {} rows, the analysis {}", upper.rows(), m_n);
     auto& c = m_impl->c;
     cholmod_sparse A = viewUpper(upper);
     const double t0 = now();
     double beta[2] = {shift, 0.0};
     cholmod_factorize_p(&A, beta, nullptr, 0, m_impl->L, &c);
     m_stats.factorSeconds = now() - t0;
-    m_ok = (c.status == CHOLMOD_OK) && m_impl->L->minor == m_impl->L->n;
+    // LL^T: any non-positive pivot stops the factorization (minor < n). LDL^T: negative
+    // pivots are fine, a zero (or NaN) pivot is not.
+    m_ok = c.status >= CHOLMOD_OK && c.status != CHOLMOD_NOT_POSDEF && m_impl->L->minor == m_impl->L->n;
     m_rcond = m_ok ? cholmod_rcond(m_impl->L, &c) : 0.0;
+    if (m_ok && !(m_rcond > 0.0)) m_ok = false;  // a zero or NaN pivot slipped through
     return m_ok;
+}
+
+std::vector<int> SparseCholesky::permutation() const {
+    MARGINAL_CHECK(m_impl->L != nullptr, "Cholesky: permutation() before analyze()");
+    const int* p = static_cast<const int*>(m_impl->L->Perm);
+    return std::vector<int>(p, p + m_n);
+}
+
+Inertia SparseCholesky::inertia(double zeroTol) const {
+    MARGINAL_CHECK(m_ok, "Cholesky: inertia() without a successful factorization");
+    Inertia in;
+    const cholmod_factor* L = m_impl->L;
+    if (L->is_ll) {
+        in.positive = m_n;
+        return in;
+    }
+    // simplicial LDL^T: D(j, j) is the first entry of column j
+    const int* Lp = static_cast<const int*>(L->p);
+    const double* Lx = static_cast<const double*>(L->x);
+    double dmax = 0.0;
+    for (Index j = 0; j < m_n; ++j) dmax = std::max(dmax, std::abs(Lx[Lp[j]]));
+    for (Index j = 0; j < m_n; ++j) {
+        const double d = Lx[Lp[j]];
+        if (std::abs(d) <= zeroTol * dmax) ++in.zero;
+        else if (d > 0.0) ++in.positive;
+        else ++in.negative;
+    }
+    return in;
 }
 
 MatX SparseCholesky::solve(const MatX& B) const {
     MARGINAL_CHECK(m_ok, "Cholesky: solve() without a successful factorization");
     MARGINAL_CHECK(B.rows() == m_n, "Cholesky: right-hand side has {} rows, expected {}", B.rows(), m_n);
+    if (B.cols() == 0) return MatX(m_n, 0);
     auto& c = m_impl->c;
     cholmod_dense b = viewDense(B);
     cholmod_dense* x = cholmod_solve(CHOLMOD_A, m_impl->L, &b, &c);

@@ -1,6 +1,11 @@
 // Regression against ../shared/reference-data: moduli of small packings and networks
 // computed by an independent implementation (tolerance: solver precision, 1e-8 relative).
+// Every system is compared with and without pre-stress: C, C_affine, K, G, G_simple_shear,
+// sigma, rattlers and contacts, the stability of C and the existence of the compliance.
+#include <array>
 #include <fstream>
+
+#include <Eigen/Eigenvalues>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -20,6 +25,13 @@ nlohmann::json loadJson(const std::string& name) {
 InteractionTerms<2> loadTerms(const std::string& name) {
     const auto f = io::read(std::string(MARGINAL_REFERENCE_DIR) + "/" + name);
     return f.isPacking() ? termsOf(f.packing()) : termsOf(f.network());
+}
+
+std::array<double, 9> flat3(const nlohmann::json& m) {
+    std::array<double, 9> a{};
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) a[3 * i + j] = m[i][j].get<double>();
+    return a;
 }
 
 void expectRel(double got, double want, double tol, const std::string& what) {
@@ -47,7 +59,19 @@ void compare(const std::string& system, const std::string& moduli) {
         expectRel(r.K, R["K"].get<double>(), 1e-8, system + " K");
         expectRel(r.G, R["G"].get<double>(), 1e-8, system + " G");
         EXPECT_NEAR(r.G_simple_shear, R["G_simple_shear"].get<double>(), 1e-8 * scale) << system << " G_ss";
-        EXPECT_LT(r.complianceResidual, 1e-10) << system;
+        // Stress control: the compliance exists exactly when C is not singular (the
+        // isostatic N256 packing without pre-stress has a zero eigenvalue of C).
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(
+            Eigen::Map<const Eigen::Matrix3d>(flat3(R["C"]).data()).transpose().eval());
+        const auto ev = es.eigenvalues();
+        const bool singular = std::abs(ev[0]) <= 1e-9 * ev.cwiseAbs().maxCoeff();
+        EXPECT_EQ(r.cSingular, singular) << system;
+        EXPECT_EQ(r.stable, !singular && ev[0] > 0.0) << system;
+        EXPECT_NEAR(r.C_minEigenvalue, ev[0], 1e-8 * scale) << system;
+        EXPECT_EQ(r.hasCompliance, !singular) << system << ": " << r.complianceNote;
+        if (r.hasCompliance) {
+            EXPECT_LT(r.complianceResidual, 1e-10) << system;
+        }
         if (prestress) {
             const auto& s = ref["sigma"];
             EXPECT_NEAR(r.stress(0, 0), s[0].get<double>(), 1e-12) << system;

@@ -1,52 +1,81 @@
 // Exact linear elasticity from the extended Hessian (SPEC 1, 4; thesis 2.19-2.23).
 //
-// Strain control: factor K_pp once (CHOLMOD) and solve K_pp U = K_pe for all strain
-// columns at once; the elasticity tensor is the Schur complement
+// Strain control: factor K_pp once (CHOLMOD supernodal LL^T) and solve K_pp X = K_pe for
+// all strain columns at once; the elasticity tensor is the Schur complement
 //     C = (K_ee - K_pe^T K_pp^-1 K_pe) / V,
-// and U[:, a] = -K_pp^-1 K_pe[:, a] is the non-affine displacement per unit strain a.
-// The strain columns are the Voigt strains plus simple shear, so one factorization gives
-// C (Voigt, 3 x 3 in 2D), G_simple_shear = d sigma_xy / d gamma, and the Born (affine)
-// tensor C_affine = K_ee / V.
+// and -X[:, a] is the non-affine displacement per unit strain a. The strain columns are
+// the Voigt strains plus simple shear, so one factorization gives C (Voigt, 3 x 3 in 2D),
+// G_simple_shear = d sigma_xy / d gamma, and the Born (affine) tensor C_affine = K_ee / V.
 //
-// Stress control (thesis 2.21): the extended matrix [[K_pp, K_pe], [K_ep, K_ee]] is
-// factored separately and solved with right-hand sides (0, V dsigma); the strain part is
-// the compliance S. ||S C - 1|| checks the two routes against each other.
+// Stress control (thesis 2.21): the extended matrix [[K_pp, K_pe], [K_ep, K_ee]] on
+// (u, e_voigt) is factored on its own, with K_pp's fill-reducing ordering and the strains
+// last, and solved with right-hand sides (0, V dsigma); the strain part is the compliance
+// S. ||S C - 1|| checks the two routes against each other. A stable system (C positive
+// definite) uses supernodal LL^T; an unstable one (C indefinite, possible with
+// pre-stress) uses simplicial LDL^T, which is exact for this ordering because K_pp,
+// eliminated first, is positive definite. A singular C (a strain direction costing no
+// energy, e.g. an isostatic packing without pre-stress) has no compliance: S is not
+// computed and complianceNote says why.
 //
-// A K_pp that is singular (floppy modes) or indefinite is reported as floppy with the
-// number of zero modes, and no moduli.
+// Floppy (SPEC 4): a K_pp that is singular or indefinite (Cholesky fails, or its pivot
+// ratio rcond is below rcondFloppy). Then no moduli are computed; the zero modes (and
+// negative modes) of K_pp are counted (linear/ZeroModes.hpp).
 #pragma once
+
+#include <string>
 
 #include "marginal/linear/Assemble.hpp"
 #include "marginal/linear/SparseCholesky.hpp"
+#include "marginal/linear/ZeroModes.hpp"
 
 namespace marginal {
 
 struct ElasticityOptions {
     AssembleOptions assemble;
     bool computeCompliance = true;   ///< stress-control route (second factorization)
-    bool keepNonAffine = false;      ///< keep the non-affine fields [n, m]
+    bool keepNonAffine = false;      ///< keep the non-affine fields [n, m] and [D, N] per strain
     double rcondFloppy = 1e-12;      ///< rcond below this: treat K_pp as singular
+    double singularC = 1e-9;         ///< |eig(C)| <= singularC * max |eig(C)|: C singular
+    ZeroModeOptions zeroModes;       ///< counting the zero modes of a floppy K_pp
+    SparseCholesky::Ordering ordering = SparseCholesky::Ordering::Best;
 };
 
 template <int D>
 struct ElasticityResult {
-    bool floppy = false;
-    Index nZeroModes = 0;          ///< zero modes of K_pp found (floppy systems)
+    bool floppy = false;           ///< K_pp singular or indefinite: no moduli
+    Index nZeroModes = 0;          ///< zero modes of K_pp (floppy systems; 0 otherwise)
+    Index nNegativeModes = 0;      ///< negative modes of K_pp (floppy systems; 0 otherwise)
+    bool zeroModesComplete = true; ///< false: nZeroModes is a lower bound
+    std::string zeroModeMethod;    ///< how they were counted
     MatX C;                        ///< [V, V] Voigt elasticity tensor
     MatX C_affine;                 ///< [V, V] Born term K_ee / V
+    VecX C_eigenvalues;            ///< [V] ascending
+    double C_minEigenvalue = 0.0;
+    bool stable = false;           ///< C positive definite (not floppy)
+    bool cSingular = false;        ///< C has a zero eigenvalue (within singularC)
+    bool hasCompliance = false;    ///< S computed
+    std::string complianceNote;    ///< why S is missing, or how it was factored
     MatX S;                        ///< [V, V] compliance from stress control
     double complianceResidual = 0.0;  ///< ||S C - 1||_max
+    Inertia complianceInertia;     ///< inertia of the extended matrix (LDL^T route)
     double K = 0.0, G = 0.0, G_simple_shear = 0.0;
     double G_simple_shear_affine = 0.0;
-    Mat<D> stress = Mat<D>::Zero();   ///< (1/V) dU/de, tension positive
+    Mat<D> stress = Mat<D>::Zero();   ///< Cauchy stress of the configuration, tension positive
     double pressure = 0.0;
     double z = 0.0;
     Index nRattlers = 0, nContacts = 0, nNodes = 0;
     bool prestress = true;
     double volume = 0.0;
-    CholeskyStats cholesky;
-    double seconds = 0.0, factorSeconds = 0.0;
-    MatX nonAffine;                ///< [D N_active, m] per unit strain (keepNonAffine)
+    CholeskyStats cholesky;        ///< factorization of K_pp
+    CholeskyStats complianceCholesky;  ///< factorization of the extended matrix
+    double seconds = 0.0;          ///< whole computation
+    double assembleSeconds = 0.0;
+    double factorSeconds = 0.0;    ///< numeric factorization of K_pp
+    double solveSeconds = 0.0;     ///< solves + Schur complement
+    double complianceSeconds = 0.0;
+    MatX nonAffine;                ///< [D N_active, m] per unit strain (keepNonAffine), reduced
+    std::vector<Points<D>> nonAffineFields;  ///< [m] x [D, N] per unit strain (keepNonAffine)
+    std::vector<std::string> strainNames;    ///< names of the strain columns (m)
     ReducedHessian<D> hessian;     ///< the reduced problem that was solved
 };
 

@@ -10,15 +10,25 @@
 //   K_pe[k, a]  = sum_l H_kl M_a X_l + M_a^T g_k                (mixed block)
 //   K_ee[a, b]  = sum_kl (M_a X_k)^T H_kl (M_b X_l)             (no g term: F is linear in e)
 //   dU/de_a     = sum_k g_k . M_a X_k                           (= V sigma_a)
-// which is K = A^T K^Delta A written term by term. Pairs (m = 2), springs and contacts
-// alike, and three-body bending angles (m = 3) all go through add().
+//   dU/du_k     = g_k                                           (= minus the force)
+// which is K = A^T K^Delta A written term by term (docs/theory-elasticity.md derives it).
+// Pairs (m = 2), springs and contacts alike, and three-body bending angles (m = 3) all go
+// through add().
 //
 // Rattlers and pinned nodes are excluded through the DOF map: node i owns DOFs
 // dof[i] .. dof[i] + D - 1, or none when dof[i] < 0.
 //
-// K_pp is stored as its upper triangle (column-major sparse), ready for CHOLMOD.
+// K_pp is stored as its upper triangle (column-major sparse), ready for CHOLMOD. Two
+// ways to build it:
+//  - with a NodeCouplings pattern (every pair of nodes that some term couples), the
+//    compressed upper triangle is allocated once and add() writes into it directly: no
+//    triplets, about 12 bytes per stored entry (the route assemble() takes);
+//  - without one, add() collects triplets and finish() compresses them (any caller that
+//    does not know its pattern in advance).
 #pragma once
 
+#include <algorithm>
+#include <array>
 #include <vector>
 
 #include <Eigen/Sparse>
@@ -35,6 +45,7 @@ struct HessianBlocks {
     MatX Kpe;       ///< [n, m] mixed particle-strain block
     MatX Kee;       ///< [m, m] strain-strain block
     VecX dUde;      ///< [m] first derivative of U with respect to the strains (= V sigma)
+    VecX dUdu;      ///< [n] first derivative of U with respect to the active DOFs (= -forces)
     double volume = 0.0;
     double energy = 0.0;
 
@@ -51,6 +62,7 @@ struct DofMap {
     Index nDofs = 0;
 
     /// Every node active except those flagged (rattlers) and the optional pinned node.
+    /// DOFs are numbered in node order, so dof[i] < dof[j] whenever i < j are active.
     template <int D>
     static DofMap build(Index nNodes, const std::vector<bool>& excluded, Index pinned = -1) {
         DofMap m;
@@ -64,16 +76,67 @@ struct DofMap {
     }
 };
 
+/// The node pairs that interaction terms couple, as a compressed list of lower
+/// neighbours: for every node q, the sorted distinct active nodes p < q coupled to it.
+/// Built in two passes over the terms (count, then fill), O(number of couplings).
+struct NodeCouplings {
+    std::vector<Index> start;      ///< [N + 1]
+    std::vector<Index> neighbour;  ///< lower neighbours of node q: neighbour[start[q] .. start[q+1])
+
+    /// `forEach(emit)` must call emit(i, j) for every coupled pair (any order, repeats
+    /// allowed); pairs involving an inactive node (dof < 0) are dropped.
+    template <class ForEach>
+    static NodeCouplings build(const DofMap& map, ForEach&& forEach) {
+        const Index n = static_cast<Index>(map.dof.size());
+        NodeCouplings c;
+        c.start.assign(n + 1, 0);
+        auto active = [&](Index i) { return map.dof[i] >= 0; };
+        forEach([&](Index i, Index j) {
+            if (i == j || !active(i) || !active(j)) return;
+            ++c.start[std::max(i, j) + 1];
+        });
+        for (Index q = 0; q < n; ++q) c.start[q + 1] += c.start[q];
+        c.neighbour.resize(c.start[n]);
+        {
+            std::vector<Index> fill(c.start.begin(), c.start.end() - 1);
+            forEach([&](Index i, Index j) {
+                if (i == j || !active(i) || !active(j)) return;
+                c.neighbour[fill[std::max(i, j)]++] = std::min(i, j);
+            });
+        }
+        // sort and remove repeats in place, compacting the lists
+        Index out = 0;
+        for (Index q = 0; q < n; ++q) {
+            const auto b = c.neighbour.begin() + c.start[q], e = c.neighbour.begin() + c.start[q + 1];
+            std::sort(b, e);
+            const auto u = std::unique(b, e);
+            const Index len = u - b;
+            std::copy(b, u, c.neighbour.begin() + out);
+            c.start[q] = out;
+            out += len;
+        }
+        c.start[n] = out;
+        c.neighbour.resize(out);
+        return c;
+    }
+};
+
 template <int D>
 class HessianAssembler {
 public:
+    /// Triplet path: any coupling pattern.
     HessianAssembler(const DofMap& map, const StrainColumns<D>& strains, double volume)
         : m_map(map), m_strains(strains) {
-        const Index m = strains.size();
-        m_blocks.Kpe.setZero(map.nDofs, m);
-        m_blocks.Kee.setZero(m, m);
-        m_blocks.dUde.setZero(m);
-        m_blocks.volume = volume;
+        init(volume);
+    }
+
+    /// Direct path: K_pp's compressed upper triangle is laid out from the couplings, and
+    /// every term must only couple node pairs listed there.
+    HessianAssembler(const DofMap& map, const StrainColumns<D>& strains, double volume,
+                     const NodeCouplings& couplings)
+        : m_map(map), m_strains(strains), m_couplings(&couplings) {
+        init(volume);
+        layout();
     }
 
     /// Add one term on M nodes (see the file comment for X, g, H).
@@ -83,18 +146,21 @@ public:
              double energy) {
         m_blocks.energy += energy;
         const Index ms = m_strains.size();
-        // strain-image vectors Y_a = M_a X  [D*M] for every strain a
-        Eigen::Matrix<double, D * M, Eigen::Dynamic> Y(D * M, ms);
+        // strain-image vectors Y_a = M_a X  [D*M] for every strain a (at most 8: fixed
+        // capacity, so no allocation per term)
+        using Strained = Eigen::Matrix<double, D * M, Eigen::Dynamic, 0, D * M, kMaxStrains>;
+        Strained Y(D * M, ms);
         for (Index a = 0; a < ms; ++a) {
             const Mat<D>& Ma = m_strains.generators[a];
             for (int k = 0; k < M; ++k) Y.col(a).template segment<D>(D * k) = Ma * X.col(k);
         }
-        const Eigen::Matrix<double, D * M, Eigen::Dynamic> HY = H * Y;
+        const Strained HY = H * Y;
         m_blocks.Kee.noalias() += Y.transpose() * HY;
         m_blocks.dUde.noalias() += Y.transpose() * g;
         for (int k = 0; k < M; ++k) {
             const Index dk = m_map.dof[nodes[k]];
             if (dk < 0) continue;
+            m_blocks.dUdu.template segment<D>(dk) += g.template segment<D>(D * k);
             for (Index a = 0; a < ms; ++a) {
                 const Mat<D>& Ma = m_strains.generators[a];
                 m_blocks.Kpe.col(a).template segment<D>(dk) +=
@@ -102,14 +168,10 @@ public:
             }
             for (int l = 0; l < M; ++l) {
                 const Index dl = m_map.dof[nodes[l]];
-                if (dl < 0) continue;
-                for (int b = 0; b < D; ++b)
-                    for (int a = 0; a < D; ++a) {
-                        const Index row = dk + a, col = dl + b;
-                        if (row > col) continue;  // upper triangle
-                        const double v = H(D * k + a, D * l + b);
-                        if (v != 0.0 || row == col) m_triplets.emplace_back(row, col, v);
-                    }
+                if (dl < 0 || dk > dl) continue;  // upper triangle: the (l, k) pass adds the rest
+                const auto blk = H.template block<D, D>(D * k, D * l);
+                if (m_couplings) addBlock(nodes[k], nodes[l], dk == dl, blk);
+                else addTriplets(dk, dl, blk);
             }
         }
     }
@@ -128,19 +190,105 @@ public:
     }
 
     HessianBlocks finish() {
-        const Index n = m_map.nDofs;
-        // make sure every diagonal entry exists (isolated DOFs give a zero pivot, not a gap)
-        for (Index d = 0; d < n; ++d) m_triplets.emplace_back(d, d, 0.0);
-        m_blocks.Kpp.resize(n, n);
-        m_blocks.Kpp.setFromTriplets(m_triplets.begin(), m_triplets.end());
-        m_blocks.Kpp.makeCompressed();
-        m_triplets.clear();
+        if (!m_couplings) {
+            const Index n = m_map.nDofs;
+            // make sure every diagonal entry exists (isolated DOFs give a zero pivot, not a gap)
+            for (Index d = 0; d < n; ++d) m_triplets.emplace_back(d, d, 0.0);
+            m_blocks.Kpp.resize(n, n);
+            m_blocks.Kpp.setFromTriplets(m_triplets.begin(), m_triplets.end());
+            m_blocks.Kpp.makeCompressed();
+            m_triplets.clear();
+            m_triplets.shrink_to_fit();
+        }
         return std::move(m_blocks);
     }
 
+    static constexpr int kMaxStrains = 8;
+
 private:
+    void init(double volume) {
+        const Index m = m_strains.size();
+        MARGINAL_CHECK(m <= kMaxStrains, "Hessian assembly: at most {} strain columns (got {})", kMaxStrains, m);
+        m_blocks.Kpe.setZero(m_map.nDofs, m);
+        m_blocks.Kee.setZero(m, m);
+        m_blocks.dUde.setZero(m);
+        m_blocks.dUdu.setZero(m_map.nDofs);
+        m_blocks.volume = volume;
+    }
+
+    // Column dq + b of the upper triangle (q active, b < D) holds, in increasing row
+    // order, the D rows of each lower neighbour p of q, then rows dq .. dq + b.
+    void layout() {
+        const Index n = m_map.nDofs;
+        const Index nNodes = static_cast<Index>(m_map.dof.size());
+        MARGINAL_CHECK(static_cast<Index>(m_couplings->start.size()) == nNodes + 1,
+                       "Hessian assembly: couplings built for {} nodes, DOF map has {}",
+                       m_couplings->start.size() - 1, nNodes);
+        Index nnz = 0;
+        for (Index q = 0; q < nNodes; ++q)
+            if (m_map.dof[q] >= 0) {
+                const Index np = m_couplings->start[q + 1] - m_couplings->start[q];
+                nnz += D * (D * np) + D * (D + 1) / 2;
+            }
+        MARGINAL_CHECK(nnz < (Index(1) << 31), "Hessian assembly: {} nonzeros exceed 32-bit indices", nnz);
+        SparseMat& K = m_blocks.Kpp;
+        K.resize(n, n);
+        K.resizeNonZeros(nnz);
+        int* outer = K.outerIndexPtr();
+        int* inner = K.innerIndexPtr();
+        Index pos = 0;
+        for (Index q = 0; q < nNodes; ++q) {
+            const Index dq = m_map.dof[q];
+            if (dq < 0) continue;
+            for (int b = 0; b < D; ++b) {
+                outer[dq + b] = static_cast<int>(pos);
+                for (Index t = m_couplings->start[q]; t < m_couplings->start[q + 1]; ++t) {
+                    const Index dp = m_map.dof[m_couplings->neighbour[t]];
+                    for (int a = 0; a < D; ++a) inner[pos++] = static_cast<int>(dp + a);
+                }
+                for (int a = 0; a <= b; ++a) inner[pos++] = static_cast<int>(dq + a);
+            }
+        }
+        outer[n] = static_cast<int>(pos);
+        std::fill(K.valuePtr(), K.valuePtr() + nnz, 0.0);
+    }
+
+    template <class Block>
+    void addBlock(Index nodeK, Index nodeL, bool sameNode, const Block& blk) {
+        double* val = m_blocks.Kpp.valuePtr();
+        const int* outer = m_blocks.Kpp.outerIndexPtr();
+        const Index dl = m_map.dof[nodeL];
+        if (sameNode) {
+            const Index np = m_couplings->start[nodeL + 1] - m_couplings->start[nodeL];
+            for (int b = 0; b < D; ++b)
+                for (int a = 0; a <= b; ++a) val[outer[dl + b] + D * np + a] += blk(a, b);
+            return;
+        }
+        // nodeK < nodeL (DOFs follow node order): find nodeK among nodeL's lower neighbours
+        const auto first = m_couplings->neighbour.begin() + m_couplings->start[nodeL];
+        const auto last = m_couplings->neighbour.begin() + m_couplings->start[nodeL + 1];
+        const auto it = std::lower_bound(first, last, nodeK);
+        MARGINAL_CHECK(it != last && *it == nodeK,
+                       "Hessian assembly: nodes {} and {} are coupled by a term but not in the pattern", nodeK, nodeL);
+        const Index t = it - first;
+        for (int b = 0; b < D; ++b)
+            for (int a = 0; a < D; ++a) val[outer[dl + b] + D * t + a] += blk(a, b);
+    }
+
+    template <class Block>
+    void addTriplets(Index dk, Index dl, const Block& blk) {
+        for (int b = 0; b < D; ++b)
+            for (int a = 0; a < D; ++a) {
+                const Index row = dk + a, col = dl + b;
+                if (row > col) continue;  // upper triangle (same-node blocks)
+                const double v = blk(a, b);
+                if (v != 0.0 || row == col) m_triplets.emplace_back(row, col, v);
+            }
+    }
+
     const DofMap& m_map;
     const StrainColumns<D>& m_strains;
+    const NodeCouplings* m_couplings = nullptr;
     HessianBlocks m_blocks;
     std::vector<Eigen::Triplet<double, int>> m_triplets;
 };

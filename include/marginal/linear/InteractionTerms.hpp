@@ -5,8 +5,13 @@
 // because it overlaps), networks one per bond (rest length l0); both are springs
 // U = (k/2)(|r| - l0)^2 at this configuration, so one code path serves both.
 // Bending angles (three-body) carry the two arm vectors from the vertex.
+//
+// Arrays and units: pair vectors r = r_j - r_i [D] in units of d; stiffness k; rest
+// lengths l0; angles in radians.
 #pragma once
 
+#include <map>
+#include <utility>
 #include <vector>
 
 #include "marginal/systems/Contacts.hpp"
@@ -58,14 +63,26 @@ InteractionTerms<D> termsOf(const Network<D>& net) {
     t.nNodes = net.size();
     t.pairs.reserve(net.bonds.size());
     for (const auto& b : net.bonds) t.pairs.push_back({b.i, b.j, net.bondVector(b), b.restLength, b.stiffness});
-    // Angles: arm vectors through the bonds' images when a bond joins the same nodes,
-    // otherwise the minimum image.
-    for (const auto& an : net.angles) {
-        AngleTerm<D> at;
-        at.i = an.i; at.j = an.j; at.k = an.k; at.kappa = an.kappa; at.theta0 = an.theta0;
-        at.a = net.cell.minimumImage(net.positions.col(an.i) - net.positions.col(an.j));
-        at.b = net.cell.minimumImage(net.positions.col(an.k) - net.positions.col(an.j));
-        t.angles.push_back(at);
+    // Angles: the arm vectors follow the bond that joins the vertex to each arm node (so
+    // bonds across the periodic boundary, even longer than half the cell, are resolved);
+    // an arm with no such bond falls back to the minimum image. If several bonds join the
+    // same two nodes the first one listed is used.
+    if (!net.angles.empty()) {
+        std::map<std::pair<Index, Index>, Index> bondOf;
+        for (Index b = 0; b < static_cast<Index>(net.bonds.size()); ++b)
+            bondOf.emplace(std::make_pair(net.bonds[b].i, net.bonds[b].j), b);
+        auto arm = [&](Index vertex, Index end) -> Vec<D> {
+            if (auto it = bondOf.find({vertex, end}); it != bondOf.end()) return t.pairs[it->second].r;
+            if (auto it = bondOf.find({end, vertex}); it != bondOf.end()) return -t.pairs[it->second].r;
+            return net.cell.minimumImage(net.positions.col(end) - net.positions.col(vertex));
+        };
+        for (const auto& an : net.angles) {
+            AngleTerm<D> at;
+            at.i = an.i; at.j = an.j; at.k = an.k; at.kappa = an.kappa; at.theta0 = an.theta0;
+            at.a = arm(an.j, an.i);
+            at.b = arm(an.j, an.k);
+            t.angles.push_back(at);
+        }
     }
     return t;
 }

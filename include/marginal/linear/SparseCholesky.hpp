@@ -1,10 +1,19 @@
-// Sparse Cholesky factorization through CHOLMOD (supernodal, optimized BLAS).
+// Sparse symmetric factorizations through CHOLMOD (SuiteSparse), with the optimized
+// BLAS/LAPACK (OpenBLAS, linked by name in CMakeLists.txt) doing the dense supernode work.
+//
+// Two kinds:
+//  - Kind::Cholesky: supernodal LL^T, for symmetric positive definite matrices (a stable
+//    K_pp). A matrix that is not positive definite makes factorize() return false.
+//  - Kind::LDLT: simplicial LDL^T without pivoting, for symmetric indefinite matrices whose
+//    leading blocks are safe to eliminate in the chosen order (the extended Hessian of an
+//    unstable but rigid system: K_pp positive definite, strains ordered last). Sylvester's
+//    law of inertia turns the signs of D into the number of negative eigenvalues.
 //
 // NOTE: CHOLMOD's default ordering strategy (nmethods = 0) tries AMD and skips METIS
 // whenever AMD's ordering looks "good enough" (fl/lnz < 500 or lnz/anz < 5), which is
-// the usual case for 2D packings. We therefore ask for both AMD and METIS explicitly
-// (nmethods = 2); CHOLMOD keeps the one with the lower fill, and we report the flop
-// count of each so the choice can be checked.
+// the usual case for 2D packings. Ordering::Best therefore asks for both AMD and METIS
+// explicitly (nmethods = 2); CHOLMOD keeps the one with the smaller nnz(L) (CHOLMOD 3.0,
+// cholmod_analyze), and we report the flop count of each so the choice can be checked.
 //
 // A failed factorization (matrix not positive definite) or a tiny reciprocal pivot
 // ratio (rcond) is reported through `ok()` / `rcond()`, never hidden: callers turn it
@@ -13,6 +22,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "marginal/linear/HessianAssembly.hpp"
 
@@ -21,24 +31,36 @@ namespace marginal {
 struct CholeskyStats {
     double flopsAmd = 0.0;     ///< flop count of the AMD ordering (simplicial LL^T)
     double flopsMetis = 0.0;   ///< flop count of the METIS ordering (0 if not tried)
+    double lnzAmd = 0.0;       ///< nnz(L) of the AMD ordering (0 if not tried)
+    double lnzMetis = 0.0;     ///< nnz(L) of the METIS ordering (0 if not tried)
     double flops = 0.0;        ///< flop count of the ordering used
     double nnzL = 0.0;         ///< nonzeros of L
-    std::string ordering;      ///< "amd" or "metis"
+    std::string ordering;      ///< "amd", "metis" or "given"
+    std::string method;        ///< "supernodal LL^T" or "simplicial LDL^T"
     double analyzeSeconds = 0.0;
     double factorSeconds = 0.0;
+};
+
+/// Eigenvalue signs of a factored symmetric matrix (Sylvester's law of inertia).
+struct Inertia {
+    Index positive = 0, negative = 0, zero = 0;
 };
 
 class SparseCholesky {
 public:
     enum class Ordering { Best, Amd, Metis };
+    enum class Kind { Cholesky, LDLT };
 
-    SparseCholesky();
+    explicit SparseCholesky(Kind kind = Kind::Cholesky);
     ~SparseCholesky();
     SparseCholesky(const SparseCholesky&) = delete;
     SparseCholesky& operator=(const SparseCholesky&) = delete;
 
     /// Symbolic analysis of the upper-triangle matrix A (see HessianBlocks::Kpp).
     void analyze(const SparseMat& upper, Ordering ordering = Ordering::Best);
+    /// Symbolic analysis with a given fill-reducing permutation (new index -> old index),
+    /// e.g. K_pp's own ordering followed by the strain DOFs.
+    void analyze(const SparseMat& upper, const std::vector<int>& permutation);
     /// Numeric factorization of A + shift * I (pattern from analyze). Returns ok().
     bool factorize(const SparseMat& upper, double shift = 0.0);
     /// analyze + factorize.
@@ -47,19 +69,29 @@ public:
         return factorize(upper);
     }
 
+    Kind kind() const { return m_kind; }
     bool ok() const { return m_ok; }
-    /// min(diag L) / max(diag L) squared-ish estimate (cholmod_rcond).
+    /// Reciprocal condition estimate from the pivots: (min / max diag L)^2 for LL^T,
+    /// min / max |D| for LDL^T (cholmod_rcond).
     double rcond() const { return m_rcond; }
     const CholeskyStats& stats() const { return m_stats; }
     Index rows() const { return m_n; }
+    /// The fill-reducing permutation of the last analysis (new index -> old index).
+    std::vector<int> permutation() const;
+    /// Signs of the pivots (LDL^T: of D; LL^T: all positive when ok()). A pivot with
+    /// |d| <= zeroTol * max |d| counts as zero.
+    Inertia inertia(double zeroTol = 0.0) const;
 
     /// Solve A X = B for all columns of B at once.
     MatX solve(const MatX& B) const;
     VecX solve(const VecX& b) const;
 
 private:
+    void finishAnalysis(double t0);
+
     struct Impl;
     std::unique_ptr<Impl> m_impl;
+    Kind m_kind;
     bool m_ok = false;
     double m_rcond = 0.0;
     Index m_n = 0;

@@ -1,0 +1,94 @@
+// Linear response to body forces and strains: see include/marginal/linear/LinearResponse.hpp.
+#include "marginal/linear/LinearResponse.hpp"
+
+namespace marginal {
+
+template <int D>
+LinearResponse<D>::LinearResponse(const InteractionTerms<D>& terms, const StrainColumns<D>& strains,
+                                  const AssembleOptions& opt, SparseCholesky::Ordering ordering,
+                                  double rcondFloppy)
+    : m_hessian(assemble<D>(terms, strains, opt)),
+      m_strains(strains),
+      m_chol(std::make_unique<SparseCholesky>(SparseCholesky::Kind::Cholesky)) {
+    const SparseMat& K = m_hessian.blocks.Kpp;
+    if (K.rows() == 0) return;
+    m_chol->analyze(K, ordering);
+    m_rigid = m_chol->factorize(K) && m_chol->rcond() >= rcondFloppy;
+}
+
+template <int D>
+MatX LinearResponse<D>::solveReduced(const MatX& B) const {
+    MARGINAL_CHECK(m_rigid, "linear response: K_pp is not positive definite (floppy system)");
+    return m_chol->solve(B);
+}
+
+template <int D>
+const MatX& LinearResponse<D>::strainSolution() const {
+    if (!m_haveStrainSolution) {
+        m_strainSolution = solveReduced(m_hessian.blocks.Kpe);
+        m_haveStrainSolution = true;
+    }
+    return m_strainSolution;
+}
+
+template <int D>
+Points<D> LinearResponse<D>::expand(const VecX& reduced) const {
+    MARGINAL_CHECK(reduced.size() == m_hessian.map.nDofs, "linear response: reduced vector has {} entries, expected {}",
+                   reduced.size(), m_hessian.map.nDofs);
+    const Index n = nodes();
+    Points<D> field = Points<D>::Zero(D, n);
+    Vec<D> mean = Vec<D>::Zero();
+    Index active = 0;
+    for (Index i = 0; i < n; ++i) {
+        if (m_hessian.rattler[i]) continue;
+        const Index d = m_hessian.map.dof[i];
+        if (d >= 0) field.col(i) = reduced.template segment<D>(d);
+        mean += field.col(i);
+        ++active;
+    }
+    if (active > 0) mean /= static_cast<double>(active);
+    for (Index i = 0; i < n; ++i)
+        if (!m_hessian.rattler[i]) field.col(i) -= mean;
+    return field;
+}
+
+template <int D>
+VecX LinearResponse<D>::reduce(const Points<D>& field) const {
+    MARGINAL_CHECK(field.cols() == nodes(), "linear response: field has {} nodes, the system {}", field.cols(), nodes());
+    VecX out(m_hessian.map.nDofs);
+    for (Index i = 0; i < nodes(); ++i) {
+        const Index d = m_hessian.map.dof[i];
+        if (d >= 0) out.template segment<D>(d) = field.col(i);
+    }
+    return out;
+}
+
+template <int D>
+Points<D> LinearResponse<D>::displacement(const Points<D>& force, Vec<D>* netForce) const {
+    MARGINAL_CHECK(force.cols() == nodes(), "body force field has {} nodes, the system {}", force.cols(), nodes());
+    MARGINAL_CHECK(force.allFinite(), "body force field has non-finite entries");
+    Vec<D> mean = Vec<D>::Zero();
+    Index active = 0;
+    for (Index i = 0; i < nodes(); ++i)
+        if (!m_hessian.rattler[i]) {
+            mean += force.col(i);
+            ++active;
+        }
+    if (active > 0) mean /= static_cast<double>(active);
+    if (netForce) *netForce = mean * static_cast<double>(active);
+    Points<D> balanced = force;
+    for (Index i = 0; i < nodes(); ++i) balanced.col(i) -= mean;
+    const VecX u = solveReduced(MatX(reduce(balanced))).col(0);
+    return expand(u);
+}
+
+template <int D>
+Points<D> LinearResponse<D>::nonAffine(Index a) const {
+    MARGINAL_CHECK(a >= 0 && a < m_strains.size(), "strain column {} out of range (0..{})", a, m_strains.size() - 1);
+    return expand(-strainSolution().col(a));
+}
+
+template class LinearResponse<2>;
+template class LinearResponse<3>;
+
+}  // namespace marginal

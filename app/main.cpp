@@ -41,7 +41,8 @@ int main(int argc, char** argv) {
         try {
             return c.run();
         } catch (const marginal::ConvergenceError& e) {
-            std::cerr << "\nmarginal " << c.app->get_name() << ": error: " << e.what() << std::endl;
+            if (stderrIsTerminal()) std::cerr << "\n";  // end the progress line
+            std::cerr << "marginal " << c.app->get_name() << ": error: " << e.what() << std::endl;
             return kNotConverged;
         } catch (const marginal::Error& e) {
             std::cerr << "marginal " << c.app->get_name() << ": error: " << e.what() << std::endl;

@@ -367,7 +367,15 @@ RelaxReport relaxToPressure(Packing<D>& p, const PressureOptions& po, const Rela
     // Route Steps: secant on p(phi) with bracketing; each step an affine volume change
     // followed by fixed-cell re-minimization.
     MARGINAL_CHECK(po.shearTarget == 0.0, "a shear-stress target needs the cell route (--route cell)");
-    auto r0 = relaxFixedCell(p, opt);
+    // A fixed-cell minimization that fails says which pressure target it was working for.
+    auto relaxAt = [&](double phiNow) {
+        try {
+            return relaxFixedCell(p, opt);
+        } catch (const ConvergenceError& e) {
+            throw ConvergenceError(fmt::format("while reaching pressure {:.6e} at phi {:.6f}: {}", po.target, phiNow, e.what()));
+        }
+    };
+    auto r0 = relaxAt(p.packingFraction());
     rep.iterations += r0.iterations;
     rep.newtonSteps += r0.newtonSteps;
     double phi = p.packingFraction(), pr = r0.pressure;
@@ -395,7 +403,7 @@ RelaxReport relaxToPressure(Packing<D>& p, const PressureOptions& po, const Rela
         }
         p.setPackingFraction(next);
         phi = next;
-        auto r = relaxFixedCell(p, opt);
+        auto r = relaxAt(phi);
         rep.iterations += r.iterations;
         rep.newtonSteps += r.newtonSteps;
         pr = r.pressure;

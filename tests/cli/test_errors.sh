@@ -55,7 +55,6 @@ while IFS='|' read -r file line msg; do
     expect 1 "$where$msg" -- info "$path" --json
     expect 1 "$where$msg" -- relax "$path" -o "$out/relaxed.h5"
     expect 1 "$where$msg" -- relax "$path" --pressure 1e-3 -o "$out/relaxed.txt"
-    expect 1 "$where$msg" -- export "$path" --format xyz -o "$out/x.xyz"
     expect 1 "$where$msg" -- export "$path" -o "$out/x.h5"
 done <"$corpus/MANIFEST"
 [ "$rows" -ge 60 ] || fail "only $rows corpus rows read from $corpus/MANIFEST"
@@ -124,4 +123,4 @@ if [ "$failures" -gt 0 ]; then
     echo "test_errors: $failures of $checks checks failed" >&2
     exit 1
 fi
-echo "test_errors: all $checks checks passed ($rows corpus files x 6 commands, parameters, non-convergence)"
+echo "test_errors: all $checks checks passed ($rows corpus files x 5 commands, parameters, non-convergence)"

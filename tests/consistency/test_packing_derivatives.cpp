@@ -1,7 +1,8 @@
 // Consistency of the harmonic-contact packing model (SPEC 1, 2.1): the forces are minus
 // the gradient of the energy, and the Cauchy stress is (1/V) dU/de, both checked by
 // central finite differences on random, strongly overlapping configurations in general
-// (tilted, non-symmetric) periodic cells, in 2D and 3D.
+// (tilted, non-symmetric) periodic cells, in 2D and 3D; and the same sign convention
+// (tension positive) on a stretched spring network.
 //
 // Finite-difference accuracy: U is C^1 in the positions (piecewise quadratic in the
 // overlap), so a central difference with step h has truncation error O(h^2 U''') plus
@@ -11,7 +12,9 @@
 #include <gtest/gtest.h>
 
 #include "marginal/core/Rng.hpp"
+#include "marginal/io/SystemFile.hpp"
 #include "marginal/systems/PackingModel.hpp"
+#include "marginal/systems/Summary.hpp"
 
 using namespace marginal;
 
@@ -168,4 +171,29 @@ TEST(PackingDerivatives, TwoDiskAnalyticValues) {
     EXPECT_NEAR(st.stress(0, 0), -0.9 * delta / 100.0, 1e-16);
     EXPECT_NEAR(st.stress(1, 1), 0.0, 1e-16);
     EXPECT_NEAR(st.pressure(), 0.9 * delta / 200.0, 1e-16);
+}
+
+// The same sign convention on a stretched spring network (SPEC 1: "test every sign on a
+// compressed packing and on a stretched network"): the triangular lattice of unit springs
+// (reference data) stretched isotropically by 1% is under tension, p < 0, and its stress
+// from systems/Summary equals (1/V) dU/de by finite differences.
+TEST(PackingDerivatives, StretchedNetworkHasTensionAndStressIsStrainDerivative) {
+    auto f = io::read(std::string(MARGINAL_REFERENCE_DIR) + "/triangular-8x8.txt");
+    Network<2> net = f.network();
+    net.affineDeform(Mat<2>::Identity() * 1.01);
+    const auto s = summarize(net);
+    EXPECT_LT(s.pressure, 0.0);
+    // every unit bond stretched to 1.01 pulls with tension 0.01: p = -(1/(D V)) sum_b l_b f_b
+    const double nb = static_cast<double>(net.bonds.size());
+    EXPECT_NEAR(s.pressure, -nb * 1.01 * 0.01 / (2.0 * s.volume), 1e-12);
+    EXPECT_GT(s.stress(0, 0), 0.0);
+    EXPECT_GT(s.stress(1, 1), 0.0);
+    const auto sv = toVoigtStress<2>(s.stress);
+    for (int k = 0; k < 3; ++k) {
+        Network<2> up = net, dn = net;
+        up.affineDeform(Mat<2>::Identity() + kStep * voigtGenerator<2>(k));
+        dn.affineDeform(Mat<2>::Identity() - kStep * voigtGenerator<2>(k));
+        const double fd = (summarize(up).energy - summarize(dn).energy) / (2.0 * kStep) / s.volume;
+        EXPECT_NEAR(sv[k], fd, kTol * std::max(1.0, std::abs(fd))) << "Voigt component " << k;
+    }
 }

@@ -44,11 +44,16 @@ def main(path):
             ok = False
 
     # timing summary
-    secs = defaultdict(list)
+    secs, cpu, its = defaultdict(list), defaultdict(list), defaultdict(list)
     for r in rows:
         secs[r["target"]].append(r.get("seconds", float("nan")))
-    print("wall seconds per packing (mean over seeds; first step packs from random, the others relax the previous one):")
-    print("   " + ", ".join(f"p={t:g}: {np.mean(secs[t]):.1f}" for t in targets))
+        cpu[r["target"]].append(r.get("cpu_seconds", float("nan")))
+        its[r["target"]].append(r.get("iterations", 0))
+    print("per packing, mean over seeds (first pressure: pack from random; then relax of the previous one):")
+    for t in targets:
+        print(f"   p = {t:<7g} wall {np.mean(secs[t]):8.1f} s   cpu {np.mean(cpu[t]):8.1f} s   FIRE iterations "
+              f"{np.mean(its[t]):10.0f} (max {max(its[t])})")
+    print(f"   total cpu {sum(sum(v) for v in cpu.values()):.0f} s, total wall (summed) {sum(sum(v) for v in secs.values()):.0f} s")
 
     # 1. phi at p = 1e-5
     low = [by[(s, 1e-5)]["phi"] for s in seeds if (s, 1e-5) in by]

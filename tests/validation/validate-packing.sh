@@ -33,17 +33,20 @@ run_seed() {
     for p in $LADDER; do
         local f=$OUT/n$N-seed$s-p$p.h5
         local rc=0
+        # /usr/bin/time records the CPU seconds (the machine may be shared: wall time alone misleads)
         if [ -z "$prev" ]; then
-            OMP_NUM_THREADS=1 "$bin" pack --n "$N" --pressure "$p" --seed "$s" --json -o "$f" >"$f.json" || rc=$?
+            OMP_NUM_THREADS=1 /usr/bin/time -f "%U %S" -o "$f.cpu" \
+                "$bin" pack --n "$N" --pressure "$p" --seed "$s" --json -o "$f" >"$f.json" || rc=$?
         else
-            OMP_NUM_THREADS=1 "$bin" relax "$prev" --pressure "$p" --json -o "$f" >"$f.json" || rc=$?
+            OMP_NUM_THREADS=1 /usr/bin/time -f "%U %S" -o "$f.cpu" \
+                "$bin" relax "$prev" --pressure "$p" --json -o "$f" >"$f.json" || rc=$?
         fi
         if [ "$rc" -ne 0 ]; then
             echo "seed $s p $p: FAILED with exit status $rc (the fit counts it as missing)" >&2
             break
         fi
-        /usr/bin/python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); r.update(seed=int(sys.argv[2]), target=float(sys.argv[3])); print(json.dumps(r))' \
-            "$f.json" "$s" "$p" >>"$log.tmp"
+        /usr/bin/python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); u,s=map(float,open(sys.argv[4]).read().split()[-2:]); r.update(seed=int(sys.argv[2]), target=float(sys.argv[3]), cpu_seconds=u+s); print(json.dumps(r))' \
+            "$f.json" "$s" "$p" "$f.cpu" >>"$log.tmp"
         echo "seed $s p $p: $(cat "$f.json" | head -c 160)..." >&2
         prev=$f
     done

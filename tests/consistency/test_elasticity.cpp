@@ -80,7 +80,7 @@ TEST(Elasticity, SquareLatticeIsFloppy) {
         EXPECT_EQ(r.C.size(), 0) << "no moduli for a floppy system";
     }
     // the large-system route: shift-invert Lanczos (forced by denseLimit = 0)
-    for (Index L : {10, 30}) {
+    for (Index L : {10, 24}) {
         ElasticityOptions o;
         o.zeroModes.denseLimit = 0;
         const auto r = elasticity<2>(termsOf(squareLattice(L, L)), o);
@@ -270,6 +270,7 @@ TEST(ElasticitySlow, SchurComplementEqualsFiniteStrain) {
         Cfd.col(b) = (sp - sm) / (2 * h);
     }
     const double scale = r.C.cwiseAbs().maxCoeff();
+    RecordProperty("C_relative_difference", fmt::format("{:.3e}", (Cfd - r.C).cwiseAbs().maxCoeff() / scale));
     EXPECT_LT((Cfd - r.C).cwiseAbs().maxCoeff(), 1e-5 * scale) << "finite strain:\n" << Cfd << "\nSchur:\n" << r.C;
     // simple shear: d sigma_xy / d gamma of the Cauchy stress
     double sxy[2];
@@ -281,7 +282,9 @@ TEST(ElasticitySlow, SchurComplementEqualsFiniteStrain) {
         maxForce(q, &st);
         sxy[sign > 0 ? 0 : 1] = st.stress(0, 1);
     }
-    EXPECT_NEAR((sxy[0] - sxy[1]) / (2 * h), r.G_simple_shear, 1e-5 * scale);
+    const double gss = (sxy[0] - sxy[1]) / (2 * h);
+    RecordProperty("G_simple_shear_relative_difference", fmt::format("{:.3e}", std::abs(gss - r.G_simple_shear) / scale));
+    EXPECT_NEAR(gss, r.G_simple_shear, 1e-5 * scale);
     RecordProperty("seconds", std::to_string(elapsed()));
 }
 

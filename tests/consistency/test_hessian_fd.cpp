@@ -312,9 +312,12 @@ TEST(HessianFd, NetworkBlocksTiltedCell) {
 }
 
 TEST(HessianFd, PackingBlocksTiltedCell) {
-    // random (non-equilibrium) overlapping disks in a tilted cell; the first seed whose
-    // pairs all stay clear of the contact threshold by 1e-3 (the finite differences move
-    // separations by at most ~5e-4), so that no contact opens or closes
+    // Random (non-equilibrium) overlapping disks in a tilted cell: random sequential
+    // addition with centres at least 0.75 apart (overlaps up to 0.65, but no near-
+    // coincident pairs whose steep derivatives would spoil the finite differences), from
+    // the first seed whose pairs all stay clear of the contact threshold by 1e-3 (the
+    // finite differences move separations by at most ~5e-4), so that no contact opens
+    // or closes.
     Packing<2> p;
     Mat<2> h;
     h << 7.0, 1.6, 0.0, 6.8;
@@ -323,11 +326,18 @@ TEST(HessianFd, PackingBlocksTiltedCell) {
     p.radii.resize(n);
     p.positions.resize(2, n);
     for (std::uint64_t seed = 31;; ++seed) {
-        ASSERT_LT(seed, 100u) << "no clean configuration found";
+        ASSERT_LT(seed, 200u) << "no clean configuration found";
         Rng rng(seed);
         for (Index i = 0; i < n; ++i) {
             p.radii[i] = i % 2 ? 0.7 : 0.5;
-            p.positions.col(i) = h * Vec<2>(rng.uniform(), rng.uniform());
+            for (int attempt = 0;; ++attempt) {
+                ASSERT_LT(attempt, 10000);
+                p.positions.col(i) = h * Vec<2>(rng.uniform(), rng.uniform());
+                bool clear = true;
+                for (Index j = 0; j < i && clear; ++j)
+                    clear = p.cell.minimumImage(p.positions.col(j) - p.positions.col(i)).norm() >= 0.75;
+                if (clear) break;
+            }
         }
         double minGap = 1.0;
         for (Index i = 0; i < n; ++i)
@@ -346,12 +356,23 @@ TEST(HessianFd, PackingBlocksTiltedCell) {
         const auto R = assemble<2>(terms, strains, allDofs(prestress));
         Energy E;
         if (prestress) {
-            // the production force loop's energy of the deformed configuration
+            // (k/2) delta^2 over every overlapping pair of the deformed configuration,
+            // minimum image in the deformed cell (all pairs, independent of the contact list)
             E = [&](const VecX& q) {
                 const auto d = deform(p.positions, q, strains);
-                PackingModel<2> mdl;
-                return mdl.compute(Cell<2>(d.F * h), d.x, p.radii, nullptr).energy;
+                const Cell<2> cell(d.F * h);
+                double U = 0.0;
+                for (Index i = 0; i < n; ++i)
+                    for (Index j = i + 1; j < n; ++j) {
+                        const double delta =
+                            p.radii[i] + p.radii[j] - cell.minimumImage(d.x.col(j) - d.x.col(i)).norm();
+                        if (delta > 0) U += 0.5 * delta * delta;
+                    }
+                return U;
             };
+            // and the production force loop agrees on the energy
+            PackingModel<2> mdl;
+            EXPECT_NEAR(mdl.compute(p, nullptr).energy, E(VecX::Zero(2 * n + m)), 1e-13);
         } else {
             // each contact a spring at its current length
             E = [&](const VecX& q) {

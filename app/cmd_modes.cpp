@@ -39,6 +39,8 @@ struct ModesArgs {
     Index k = 20;
     double sigma = 0.0;
     Index lanczosSteps = 400;
+    Index inverseSteps = ModesOptions{}.inverseSteps;
+    Index slqInverseSteps = ModesOptions{}.slqInverseSteps;
     std::string reorth = "auto";
     Index slqVectors = 10;
     Index slqSteps = 300;
@@ -64,6 +66,8 @@ ModesOptions modesOptions(const ModesArgs& a) {
     o.lowest.k = a.k;
     o.lowest.sigma = a.sigma;
     o.measureSteps = a.lanczosSteps;
+    o.inverseSteps = a.inverseSteps;
+    o.slqInverseSteps = a.slqInverseSteps;
     o.measureReorth = a.reorth == "auto" ? -1 : a.reorth == "full" ? 1 : 0;
     o.slq.vectors = a.slqVectors;
     o.slq.steps = a.slqSteps;
@@ -89,6 +93,8 @@ json estimateJson(const BinnedEstimate& e, const VecX& edges, bool exact) {
         j["quadrature_bound"] = toJson(e.quadratureBound);
         j["resolution"] = e.resolution;
         j["resolved"] = e.resolved;
+        j["nodes_per_bin"] = toJson(e.nodesPerBin);
+        j["source"] = e.source;
     }
     return j;
 }
@@ -171,7 +177,9 @@ json report(const std::string& input, const io::SystemFile& f, const ModesAnalys
                    {"peak_rss_bytes", peakResidentBytes()}};
     r["timings"] = {{"eigen", a.eigenSeconds},     {"extended", a.extendedSeconds},
                     {"lowest_modes", a.lowestSeconds}, {"dlambda2_lanczos", a.measureSeconds},
-                    {"dos_slq", a.dosSeconds},     {"direct", a.directSeconds}};
+                    {"dos_slq", a.dosSeconds},     {"direct", a.directSeconds},
+                    {"dlambda2_lanczos_inverse", a.measureInverseSeconds},
+                    {"dos_slq_inverse", a.dosInverseSeconds}};
     if (a.method == "dense") {
         r["driver"] = a.driver;
     } else {
@@ -185,6 +193,9 @@ json report(const std::string& input, const io::SystemFile& f, const ModesAnalys
                         {"slq_vectors", args.slqVectors},
                         {"slq_steps", args.slqSteps},
                         {"slq_matvecs", a.slqMatvecs},
+                        {"inverse_steps", args.inverseSteps},
+                        {"slq_inverse_steps", args.slqInverseSteps},
+                        {"slq_solves", a.slqSolves},
                         {"seed", args.seed}};
     }
     return r;
@@ -484,6 +495,12 @@ void addModes(CLI::App& app, std::vector<Command>& cmds) {
         ->capture_default_str();
     sub->add_option("--lanczos-steps", a->lanczosSteps, "lanczos: Lanczos steps of the D Lambda^2 measure")
         ->capture_default_str()->check(CLI::PositiveNumber);
+    sub->add_option("--inverse-steps", a->inverseSteps,
+                    "lanczos: Lanczos steps on K^+ from K_p,gamma (low-frequency D Lambda^2; 0 = off)")
+        ->capture_default_str()->check(CLI::NonNegativeNumber);
+    sub->add_option("--slq-inverse-steps", a->slqInverseSteps,
+                    "lanczos: SLQ steps on K^+ per random vector (low-frequency DOS; 0 = off)")
+        ->capture_default_str()->check(CLI::NonNegativeNumber);
     sub->add_option("--reorth", a->reorth,
                     "lanczos: reorthogonalization of the Lanczos bases: auto (full for the D Lambda^2 run when "
                     "n * steps <= 5e7, none for SLQ) | full | none")

@@ -10,3 +10,9 @@ target_link_libraries(marginal_modes_tests PRIVATE marginal GTest::gtest GTest::
 target_compile_definitions(marginal_modes_tests PRIVATE
   MARGINAL_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   MARGINAL_REFERENCE_DIR="${CMAKE_SOURCE_DIR}/../shared/reference-data")
+
+# The `marginal modes` command-line contract (keys, sum rules, files, exit codes).
+add_test(NAME modes.cli
+  COMMAND bash ${CMAKE_SOURCE_DIR}/tests/consistency/test_modes_cli.sh
+          $<TARGET_FILE:marginal_cli> ${CMAKE_SOURCE_DIR}/../shared/reference-data)
+set_tests_properties(modes.cli PROPERTIES LABELS "fast" TIMEOUT 300)

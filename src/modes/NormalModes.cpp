@@ -155,13 +155,34 @@ void lanczosRoute(const ModeProblem<D>& p, const ModesOptions& opt, ModesAnalysi
     a.dlambda2Run = l;
     a.measureSeconds = now() - t;
 
-    // DOS by stochastic Lanczos quadrature
+    // the same measure on K^+ (low frequencies)
+    const LinearOperator Kinv = [&pinv](const VecX& x, VecX& y) { y = pinv.solve(x); };
+    if (opt.inverseSteps > 0) {
+        t = now();
+        LanczosOptions li = lo;
+        li.steps = opt.inverseSteps;
+        li.reorthogonalize = static_cast<double>(n) * opt.inverseSteps <= 5e7;
+        a.dlambda2InverseRun = lanczos(Kinv, p.coupling(ModeProblem<D>::kSimpleShear), li);
+        a.measureInverseSeconds = now() - t;
+    }
+
+    // DOS by stochastic Lanczos quadrature, on K and on K^+ with the same random vectors
     t = now();
     const SlqResult slq = stochasticLanczosQuadrature(K, n, D, opt.slq);
     a.dosRuns = slq.runs;
     a.slqMatvecs = slq.matvecs;
     if (opt.slq.reorthogonalize) a.lanczosBytes = std::max(a.lanczosBytes, 8.0 * n * opt.slq.steps);
     a.dosSeconds = now() - t;
+    if (opt.slqInverseSteps > 0) {
+        t = now();
+        SlqOptions si = opt.slq;
+        si.steps = opt.slqInverseSteps;
+        si.reorthogonalize = static_cast<double>(n) * si.steps <= 5e7;
+        const SlqResult slqi = stochasticLanczosQuadrature(Kinv, n, D, si);
+        a.dosInverseRuns = slqi.runs;
+        a.slqSolves = slqi.matvecs;
+        a.dosInverseSeconds = now() - t;
+    }
     a.omegaMin = std::sqrt(lambda1);
     a.omegaMax = std::sqrt(std::max(slq.lambdaMax, q.nodes.maxCoeff()));
 }
@@ -221,6 +242,10 @@ SpectralCurves spectralCurves(const ModesAnalysis<D>& a, const VecX& edges) {
         const double w = 1.0 / static_cast<double>(a.nModes);
         c.dos = binLanczosMeasures(a.dosRuns, w, edges);
         c.dlambda2 = binLanczosMeasures({a.dlambda2Run}, w, edges);
+        if (!a.dosInverseRuns.empty())
+            c.dos = combineEstimates(c.dos, binLanczosMeasures(a.dosInverseRuns, w, edges, true));
+        if (a.dlambda2InverseRun.steps() > 0)
+            c.dlambda2 = combineEstimates(c.dlambda2, binLanczosMeasures({a.dlambda2InverseRun}, w, edges, true));
     }
     return c;
 }

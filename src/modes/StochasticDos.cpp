@@ -23,6 +23,20 @@ PointMeasure onOmegaAxis(const Quadrature& q) {
     m.weight = q.weights;
     return m;
 }
+
+// A Gauss rule of K^+ (nodes mu) as a rule on the eigenvalue axis: lambda = 1/mu, ascending.
+Quadrature toEigenvalueAxis(const Quadrature& q) {
+    const Index m = q.nodes.size();
+    Quadrature out;
+    out.nodes.resize(m);
+    out.weights.resize(m);
+    for (Index k = 0; k < m; ++k) {
+        const double mu = q.nodes[m - 1 - k];
+        out.nodes[k] = mu > 0.0 ? 1.0 / mu : std::numeric_limits<double>::infinity();
+        out.weights[k] = q.weights[m - 1 - k];
+    }
+    return out;
+}
 }  // namespace
 
 SlqResult stochasticLanczosQuadrature(const LinearOperator& K, Index n, int dim, const SlqOptions& opt) {
@@ -52,24 +66,32 @@ SlqResult stochasticLanczosQuadrature(const LinearOperator& K, Index n, int dim,
     return res;
 }
 
-BinnedEstimate binLanczosMeasures(const std::vector<LanczosResult>& runs, double weightScale, const VecX& edges) {
+BinnedEstimate binLanczosMeasures(const std::vector<LanczosResult>& runs, double weightScale, const VecX& edges,
+                                  bool inverse) {
     MARGINAL_CHECK(!runs.empty(), "binLanczosMeasures: no Lanczos runs");
     std::vector<VecX> full, half;
-    VecX bound = VecX::Zero(edges.size() - 1);
+    const Index nb = edges.size() - 1;
+    VecX bound = VecX::Zero(nb), nodes = VecX::Zero(nb);
     double thetaMax = 0.0;
     Index steps = runs.front().steps();
-    for (const auto& l : runs) {
+    const auto rule = [&](const LanczosResult& l) {
         Quadrature q = gaussQuadrature(l);
+        if (inverse) q = toEigenvalueAxis(q);
         q.weights *= weightScale;
+        return q;
+    };
+    for (const auto& l : runs) {
+        const Quadrature q = rule(l);
         thetaMax = std::max(thetaMax, q.nodes.maxCoeff());
         steps = std::min(steps, l.steps());
-        full.push_back(binMass(onOmegaAxis(q), edges));
+        const PointMeasure pm = onOmegaAxis(q);
+        full.push_back(binMass(pm, edges));
+        nodes += binMass({pm.omega, VecX::Ones(pm.omega.size())}, edges);
         bound += quadratureBinBound(q.nodes, q.weights, edges);
-        Quadrature qh = gaussQuadrature(truncated(l, std::max<Index>(1, l.steps() / 2)));
-        qh.weights *= weightScale;
-        half.push_back(binMass(onOmegaAxis(qh), edges));
+        half.push_back(binMass(onOmegaAxis(rule(truncated(l, std::max<Index>(1, l.steps() / 2)))), edges));
     }
-    bound /= static_cast<double>(runs.size());
+    const double nr = static_cast<double>(runs.size());
+    bound /= nr;
     const SampleMean s = sampleMean(full);
     const SampleMean h = sampleMean(half);
     BinnedEstimate b;
@@ -78,9 +100,28 @@ BinnedEstimate binLanczosMeasures(const std::vector<LanczosResult>& runs, double
     b.convergenceError = perUnitOmega((s.mean - h.mean).cwiseAbs(), edges);
     b.quadratureBound = perUnitOmega(bound, edges);
     b.error = 2.0 * b.stochasticError + b.convergenceError;
-    b.resolution = 0.5 * std::numbers::pi * std::sqrt(std::max(thetaMax, 0.0)) / static_cast<double>(steps);
-    for (Index k = 0; k + 1 < edges.size(); ++k) b.resolved.push_back(edges[k + 1] - edges[k] >= b.resolution);
+    b.nodesPerBin = nodes / nr;
+    if (!inverse)
+        b.resolution = 0.5 * std::numbers::pi * std::sqrt(std::max(thetaMax, 0.0)) / static_cast<double>(steps);
+    for (Index k = 0; k < nb; ++k) b.resolved.push_back(b.nodesPerBin[k] >= 1.0);
+    b.source.assign(nb, inverse ? 1 : 0);
     return b;
+}
+
+BinnedEstimate combineEstimates(const BinnedEstimate& onK, const BinnedEstimate& onInverse) {
+    BinnedEstimate c = onK;
+    for (Index k = 0; k < c.density.size(); ++k) {
+        if (!(onInverse.quadratureBound[k] < onK.quadratureBound[k])) continue;
+        c.density[k] = onInverse.density[k];
+        c.stochasticError[k] = onInverse.stochasticError[k];
+        c.convergenceError[k] = onInverse.convergenceError[k];
+        c.quadratureBound[k] = onInverse.quadratureBound[k];
+        c.error[k] = onInverse.error[k];
+        c.nodesPerBin[k] = onInverse.nodesPerBin[k];
+        c.resolved[k] = onInverse.resolved[k];
+        c.source[k] = 1;
+    }
+    return c;
 }
 
 BinnedEstimate binExactMeasure(const Quadrature& q, const VecX& edges) {
@@ -88,6 +129,7 @@ BinnedEstimate binExactMeasure(const Quadrature& q, const VecX& edges) {
     b.density = binDensity(onOmegaAxis(q), edges);
     b.stochasticError = b.convergenceError = b.quadratureBound = b.error = VecX::Zero(b.density.size());
     b.resolved.assign(b.density.size(), true);
+    b.source.assign(b.density.size(), 0);
     return b;
 }
 

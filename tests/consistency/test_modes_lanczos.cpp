@@ -116,6 +116,26 @@ TEST(ModesLanczos, SlqDosWithinErrorEstimate) {
     // the error estimate is not vacuous
     EXPECT_LT(errMass, 0.3 * mass);
     EXPECT_NEAR(mass, 1.0, 1e-12);
+
+    // the same random vectors on K^+ resolve the low-frequency bins
+    const PseudoInverse<2> pinv(p);
+    ASSERT_TRUE(pinv.ok());
+    const LinearOperator Kinv = [&pinv](const VecX& x, VecX& y) { y = pinv.solve(x); };
+    so.steps = 30;
+    const SlqResult ri = stochasticLanczosQuadrature(Kinv, p.dofs(), 2, so);
+    const BinnedEstimate c = combineEstimates(e, binLanczosMeasures(ri.runs, 1.0 / M, edges, true));
+    Index withinC = 0, resolvedC = 0, fromInverse = 0;
+    for (Index b = 0; b < exact.size(); ++b) {
+        fromInverse += c.source[b];
+        if (!c.resolved[b]) continue;
+        ++resolvedC;
+        withinC += std::abs(c.density[b] - exact[b]) <= c.error[b];
+    }
+    EXPECT_GE(fromInverse, 3);
+    EXPECT_EQ(c.source[0], 1);
+    EXPECT_EQ(c.source[exact.size() - 1], 0);
+    EXPECT_GE(resolvedC, resolved + 4);
+    EXPECT_GE(withinC, resolvedC * 9 / 10);
 }
 
 // The Chebyshev-Markov-Stieltjes bound holds for each vector's own spectral measure.

@@ -15,7 +15,9 @@
 // Lanczos (large systems): the k lowest modes by shift-invert Lanczos, the D Lambda^2
 // measure by m Lanczos steps from K_pg (Gauss quadrature; its inverse moment brackets the
 // non-affine modulus between the Gauss and Gauss-Radau rules), and the DOS by stochastic
-// Lanczos quadrature. Sum rule (1) is then given as that bracket; (2) is dense only.
+// Lanczos quadrature. Both measures are also run on K^+ (the same factorization as the
+// shift-invert) for the low-frequency bins (StochasticDos.hpp). Sum rule (1) is then given
+// as the bracket; (2) is dense only.
 //
 // Zero modes: eigenvalues with |lambda| <= zeroTol * lambda_max. Besides the D translations
 // any zero (floppy) or negative mode makes the system "floppy": the modes above zero are
@@ -46,6 +48,8 @@ struct ModesOptions {
     // Lanczos route
     LowestModesOptions lowest;          ///< k lowest modes
     Index measureSteps = 400;           ///< Lanczos steps from K_pg
+    Index inverseSteps = 60;            ///< Lanczos steps on K^+ from K_pg (0: none)
+    Index slqInverseSteps = 30;         ///< SLQ steps on K^+ per random vector (0: none)
     int measureReorth = -1;             ///< -1 auto (full if n * steps <= 5e7), 0 none, 1 full
     SlqOptions slq;
 };
@@ -86,18 +90,21 @@ struct ModesAnalysis {
     Quadrature dosExact, dlambda2Exact;     ///< dense: nodes lambda_n, weights 1/M and Lambda_n^2/M
     std::vector<LanczosResult> dosRuns;     ///< Lanczos: SLQ runs (weights / M when binned)
     LanczosResult dlambda2Run;              ///< Lanczos: the run from K_pg (weights / M when binned)
+    std::vector<LanczosResult> dosInverseRuns;  ///< Lanczos: SLQ runs on K^+ (same random vectors)
+    LanczosResult dlambda2InverseRun;       ///< Lanczos: run on K^+ from K_pg (steps() == 0: none)
     double omegaMin = 0.0, omegaMax = 0.0;  ///< spectral range (lowest mode, largest (Ritz) value)
 
     ModulusRoutes G, Gpure, K;          ///< simple shear, pure shear ((C11 + C22 - 2 C12)/4), bulk
     // costs
     double seconds = 0.0, eigenSeconds = 0.0, extendedSeconds = 0.0;
     double lowestSeconds = 0.0, measureSeconds = 0.0, dosSeconds = 0.0, directSeconds = 0.0;
+    double measureInverseSeconds = 0.0, dosInverseSeconds = 0.0;
     double denseBytes = 0.0;            ///< dense matrices + LAPACK workspace
     double lanczosBytes = 0.0;          ///< Lanczos bases (reorthogonalization)
     std::string driver;
     Index measureStepsDone = 0;
     bool measureReorthogonalized = false;
-    Index slqMatvecs = 0;
+    Index slqMatvecs = 0, slqSolves = 0;
     LowestModes lowest;                 ///< Lanczos route details (restarts, residual)
 };
 

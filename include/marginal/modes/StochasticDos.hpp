@@ -23,9 +23,16 @@
 // The stated error is error = 2 x stochastic + convergence; the bound is given alongside.
 // Resolution: m Gauss nodes distribute like the equilibrium measure of [0, lambda_max],
 // density ~ 1/sqrt(lambda (lambda_max - lambda)), which on the frequency axis is nearly
-// uniform at low omega with spacing delta omega = (pi/2) omega_max / m. Bins narrower than
-// that are not resolved (the nodes have not converged onto the modes there) and are
-// flagged; the error estimate is meant for the resolved bins.
+// uniform at low omega with spacing delta omega = (pi/2) omega_max / m. A bin that holds
+// less than one Gauss node per run on average is flagged as not resolved (the nodes have
+// not converged onto the modes there); the error estimate is meant for resolved bins.
+//
+// Low frequencies by the pseudo-inverse: Lanczos on K^+ (one sparse triangular solve pair
+// per step, PseudoInverse.hpp) from the same start vector gives the Gauss rule of the same
+// measure in the variable mu = 1/lambda, whose nodes converge first onto the lowest modes.
+// The binned estimate then takes, bin by bin, whichever of the two rules (K or K^+) has the
+// smaller CMS bound there: K^+ at low frequencies, K at high ones. Mass and CMS bounds are
+// invariant under the monotone map lambda = 1/mu, so the same error budget applies.
 // Why SLQ and not the kernel polynomial method: the quadrature is a positive measure
 // (no Gibbs oscillations, no negative densities on a log axis), its nodes cluster at the
 // spectral edges where the low-frequency physics is, and it comes with the rigorous CMS
@@ -65,13 +72,20 @@ struct BinnedEstimate {
     VecX convergenceError;  ///< |estimate(m) - estimate(m/2)|
     VecX quadratureBound;   ///< CMS bound
     VecX error;             ///< 2 x stochastic + convergence
-    double resolution = 0.0;     ///< delta omega = (pi/2) omega_max / m (0 for exact measures)
-    std::vector<bool> resolved;  ///< bin width >= resolution
+    VecX nodesPerBin;            ///< Gauss nodes per run in the bin (empty for exact measures)
+    double resolution = 0.0;     ///< delta omega = (pi/2) omega_max / m of the K rule (0: exact)
+    std::vector<bool> resolved;  ///< at least one node per run in the bin
+    std::vector<int> source;     ///< per bin: 0 = rule of K, 1 = rule of K^+ (combined estimates)
 };
 
 /// Binned density on the frequency axis of the Gauss quadratures of Lanczos runs (their
-/// mean), with weights scaled by weightScale (1/M for per-mode densities).
-BinnedEstimate binLanczosMeasures(const std::vector<LanczosResult>& runs, double weightScale, const VecX& edges);
+/// mean), with weights scaled by weightScale (1/M for per-mode densities). `inverse`: the
+/// runs are on K^+, their nodes are mu = 1/lambda.
+BinnedEstimate binLanczosMeasures(const std::vector<LanczosResult>& runs, double weightScale, const VecX& edges,
+                                  bool inverse = false);
+
+/// Bin by bin, the estimate with the smaller quadrature bound (ties: `onK`).
+BinnedEstimate combineEstimates(const BinnedEstimate& onK, const BinnedEstimate& onInverse);
 
 /// An exact discrete measure (nodes lambda, weights) binned, with zero error.
 BinnedEstimate binExactMeasure(const Quadrature& q, const VecX& edges);

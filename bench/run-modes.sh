@@ -9,7 +9,8 @@
 #    else made at fixed phi = 0.86): `marginal modes --method lanczos`: the lowest 20 modes,
 #    D Lambda^2 by Lanczos from K_p,gamma and the DOS by stochastic Lanczos quadrature,
 #    with their time and error estimates (goal <= 30 s each on 2 cores).
-# Environment: BENCH_REPEAT (3), BENCH_THREADS (nproc), BENCH_MODES_PACKING (packing of part 2).
+# Environment: BENCH_REPEAT (3), BENCH_THREADS (nproc), BENCH_MODES_PACKING (packing of part 2),
+# BENCH_MODES_LARGE=0 to skip part 2.
 # Results: bench/results/modes-*.json and a summary on stdout.
 set -euo pipefail
 build=${1:-build}
@@ -43,24 +44,39 @@ else
   system=$p1024
   prestress=(--no-prestress)
 fi
-echo "== dense: $system, best of $repeat"
-"$bin/bench_modes_dense" "$system" "${prestress[@]}" --repeat "$repeat" --npy "$tmp/K.npy" \
-  --eigenvalues "$tmp/ev.bin" > "$res/modes-dense-marginal.json"
-/usr/bin/python3 bench/modes/numpy_eigh.py "$tmp/K.npy" "$tmp/ev.bin" "$repeat" > "$res/modes-dense-numpy.json"
+echo "== dense: $system, best of $repeat rounds (marginal and numpy alternate, so both see the same load)"
+"$bin/bench_modes_dense" "$system" "${prestress[@]}" --repeat 1 --npy "$tmp/K.npy" --eigenvalues "$tmp/ev.bin" \
+  > /dev/null
+: > "$res/modes-dense-marginal.jsonl"
+: > "$res/modes-dense-numpy.jsonl"
+for round in $(seq "$repeat"); do
+  "$bin/bench_modes_dense" "$system" "${prestress[@]}" --repeat 1 >> "$res/modes-dense-marginal.jsonl"
+  /usr/bin/python3 bench/modes/numpy_eigh.py "$tmp/K.npy" "$tmp/ev.bin" 1 >> "$res/modes-dense-numpy.jsonl"
+done
 /usr/bin/time -f "%e %M" -o "$tmp/time" "$bin/marginal" modes "$system" "${prestress[@]}" --json \
   > "$res/modes-dense-cli.json"
 /usr/bin/python3 - "$res" "$tmp/time" "$threads" <<'EOF'
 import json, sys
 res, tfile, threads = sys.argv[1], sys.argv[2], sys.argv[3]
-m = json.load(open(f"{res}/modes-dense-marginal.json"))
-n = json.load(open(f"{res}/modes-dense-numpy.json"))
+ms = [json.loads(l) for l in open(f"{res}/modes-dense-marginal.jsonl")]
+ns = [json.loads(l) for l in open(f"{res}/modes-dense-numpy.jsonl")]
+m, n = ms[0], ns[0]
+for d in ("dsyevd", "dsyevr"):
+    m[d]["seconds"] = [x[d]["seconds_min"] for x in ms]
+    m[d]["seconds_min"] = min(m[d]["seconds"])
+    m[d]["modes_per_second"] = m["n"] / m[d]["seconds_min"]
+n["seconds"] = [x["seconds_min"] for x in ns]
+n["seconds_min"] = min(n["seconds"])
+n["modes_per_second"] = n["n"] / n["seconds_min"]
+json.dump({"marginal": m, "numpy": n}, open(f"{res}/modes-dense.json", "w"), indent=1)
 c = json.load(open(f"{res}/modes-dense-cli.json"))
 wall, rss = open(tfile).read().split()
 print(f"  matrix: n = {m['n']} DOFs ({m['n_active']} nodes), {threads} threads")
 for d in ("dsyevd", "dsyevr"):
     print(f"  marginal {d}: {m[d]['seconds_min']:.3f} s  {m[d]['modes_per_second']:.0f} modes/s  "
-          f"(workspace {m[d]['workspace_bytes'] / 2**20:.0f} MB)")
+          f"(workspace {m[d]['workspace_bytes'] / 2**20:.0f} MB; rounds {', '.join(f'{x:.2f}' for x in m[d]['seconds'])} s)")
 print(f"  numpy {n['numpy']} eigh: {n['seconds_min']:.3f} s  {n['modes_per_second']:.0f} modes/s  "
+      f"(rounds {', '.join(f'{x:.2f}' for x in n['seconds'])} s) "
       f"(max |eigenvalue difference| / max = {n['max_eigenvalue_deviation_rel']:.1e})")
 print(f"  ratio (modes/s) marginal dsyevd / numpy eigh = {m['dsyevd']['modes_per_second'] / n['modes_per_second']:.2f}")
 print(f"  numpy BLAS: {json.dumps(n['blas'])}")
@@ -70,7 +86,10 @@ print(f"  marginal modes (CLI, all observables + extended sum rule): {float(wall
       f"G modes/direct - 1 = {s['rel_err_modes']:.1e}, extended {s['rel_err_extended']:.1e}")
 EOF
 
+echo "  load average now: $(cut -d' ' -f1-3 /proc/loadavg)"
+
 # ---------------------------------------------------------------- 2. large
+[ "${BENCH_MODES_LARGE:-1}" = 0 ] && exit 0
 packing=${BENCH_MODES_PACKING:-$res/p65536.h5}
 if [ ! -s "$packing" ]; then
   packing=$res/p65536-phi086.h5

@@ -1,7 +1,9 @@
 // Lanczos quadrature: see include/marginal/modes/Lanczos.hpp.
 #include "marginal/modes/Lanczos.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
 

@@ -1,8 +1,10 @@
 // Shift-invert Lanczos for the lowest modes: see include/marginal/modes/ShiftInvert.hpp.
 #include "marginal/modes/ShiftInvert.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <memory>
+#include <vector>
 
 #include <Spectra/SymEigsShiftSolver.h>
 

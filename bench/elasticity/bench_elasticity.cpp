@@ -19,6 +19,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <ctime>
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
@@ -28,6 +29,7 @@
 #include <Eigen/SparseCholesky>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <metis.h>
 #include <omp.h>
 
 #include "marginal/io/SystemFile.hpp"
@@ -48,6 +50,14 @@ using namespace marginal;
 
 double now() {
     return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+/// Process CPU seconds (all threads): under an oversubscribed machine, CPU time of a
+/// single-threaded run is the better estimate of its time on an idle core.
+double cpuNow() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 double peakRssGiB() {
@@ -107,6 +117,39 @@ Packing<2> tile(const Packing<2>& p, int k) {
     return t;
 }
 
+/// A fill-reducing ordering of K_pp computed by METIS on the *node* graph (one vertex per
+/// particle, D DOFs each) and expanded to the DOFs (node order, components consecutive).
+/// A probe of how much of CHOLMOD's analysis a D-times smaller graph saves: CHOLMOD runs
+/// METIS on the scalar DOF graph, whose D x D blocks make it D^2 times denser.
+std::vector<int> nodeGraphMetis(const SparseMat& upper, int dim) {
+    const SparseMat full = upper.selfadjointView<Eigen::Upper>();
+    const idx_t nn = static_cast<idx_t>(full.rows() / dim);
+    std::vector<idx_t> xadj(nn + 1, 0), adj;
+    for (idx_t v = 0; v < nn; ++v) {
+        std::vector<idx_t> nb;
+        for (int c = 0; c < dim; ++c)
+            for (SparseMat::InnerIterator it(full, v * dim + c); it; ++it) {
+                const idx_t w = static_cast<idx_t>(it.row() / dim);
+                if (w != v) nb.push_back(w);
+            }
+        std::sort(nb.begin(), nb.end());
+        nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
+        adj.insert(adj.end(), nb.begin(), nb.end());
+        xadj[v + 1] = static_cast<idx_t>(adj.size());
+    }
+    std::vector<idx_t> perm(nn), iperm(nn);
+    idx_t n = nn;
+    idx_t options[METIS_NOPTIONS];
+    METIS_SetDefaultOptions(options);
+    MARGINAL_CHECK(METIS_NodeND(&n, xadj.data(), adj.data(), nullptr, options, perm.data(), iperm.data()) == METIS_OK,
+                   "METIS_NodeND failed on the node graph");
+    std::vector<int> dofPerm;
+    dofPerm.reserve(full.rows());
+    for (idx_t k = 0; k < nn; ++k)
+        for (int c = 0; c < dim; ++c) dofPerm.push_back(static_cast<int>(perm[k] * dim + c));
+    return dofPerm;
+}
+
 /// The thesis's route on the same matrices: Eigen SimplicialLDLT (AMD ordering) of K_pp,
 /// all strain columns solved, Schur complement. Returns the [m, m] Schur complement / V.
 struct EigenRun {
@@ -145,23 +188,57 @@ int compare(const std::string& in, int repeat, bool json) {
     opt.computeCompliance = false;  // C only: one factorization, as in the Eigen route
     const auto strains = StrainColumns<2>::voigtAndSimpleShear();
 
-    std::vector<double> tm, tmFactor, te, teFactor, teAssemble;
+    std::vector<double> tm, tmFactor, te, teFactor, teAssemble, cm, ce;
     ElasticityResult<2> res;
     EigenRun er;
     for (int r = 0; r < repeat; ++r) {
         // marginal: the whole C tensor (assembly + CHOLMOD analyze/factorize + solves)
+        const double c0 = cpuNow();
         res = elasticity<2>(terms, opt);
+        cm.push_back(cpuNow() - c0);
         MARGINAL_CHECK(!res.floppy, "{}: the packing is floppy; no benchmark", in);
         tm.push_back(res.seconds);
         tmFactor.push_back(res.cholesky.analyzeSeconds + res.cholesky.factorSeconds);
         // Eigen: the same assembly, then SimplicialLDLT on the same K_pp
-        const double t0 = now();
+        const double t0 = now(), c1 = cpuNow();
         const auto red = assemble<2>(terms, strains, opt.assemble);
         const double ta = now() - t0;
         er = eigenSchur(red.blocks);
         te.push_back(now() - t0);
+        ce.push_back(cpuNow() - c1);
         teFactor.push_back(er.factorSeconds);
         teAssemble.push_back(ta);
+    }
+    // where CHOLMOD's time goes: each ordering's analysis alone, then the factorization
+    nlohmann::json orderings;
+    {
+        const SparseMat& A = res.hessian.blocks.Kpp;
+        for (auto [name, o] : {std::pair{"amd", SparseCholesky::Ordering::Amd},
+                               std::pair{"metis", SparseCholesky::Ordering::Metis},
+                               std::pair{"best", SparseCholesky::Ordering::Best}}) {
+            SparseCholesky ch;
+            const double w0 = now(), c0 = cpuNow();
+            ch.analyze(A, o);
+            const double wa = now() - w0, ca = cpuNow() - c0;
+            const double w1 = now(), c1 = cpuNow();
+            ch.factorize(A);
+            orderings[name] = {{"analyze_wall", wa}, {"analyze_cpu", ca}, {"factorize_wall", now() - w1},
+                               {"factorize_cpu", cpuNow() - c1}, {"flops", ch.stats().flops},
+                               {"nnzL", ch.stats().nnzL}};
+        }
+        // METIS on the node graph, given to CHOLMOD (CHOLMOD_GIVEN), then factorized
+        SparseCholesky ch;
+        const double w0 = now(), c0 = cpuNow();
+        const auto perm = nodeGraphMetis(A, 2);
+        const double wm = now() - w0, cmet = cpuNow() - c0;
+        ch.analyze(A, perm);
+        const double wa = now() - w0, ca = cpuNow() - c0;
+        const double w1 = now(), c1 = cpuNow();
+        ch.factorize(A);
+        orderings["metis_node_graph"] = {{"metis_wall", wm}, {"metis_cpu", cmet}, {"analyze_wall", wa},
+                                         {"analyze_cpu", ca}, {"factorize_wall", now() - w1},
+                                         {"factorize_cpu", cpuNow() - c1}, {"flops", ch.stats().flops},
+                                         {"nnzL", ch.stats().nnzL}};
     }
     const MatX Ce = er.schur.topLeftCorner(kVoigt<2>, kVoigt<2>);
     const MatX Cm = res.C;
@@ -192,7 +269,11 @@ int compare(const std::string& in, int repeat, bool json) {
     j["eigen_seconds_median"] = median(te);
     j["eigen_factor_seconds_median"] = median(teFactor);
     j["assembly_seconds_median"] = median(teAssemble);
+    j["marginal_cpu_seconds_median"] = median(cm);
+    j["eigen_cpu_seconds_median"] = median(ce);
     j["ratio_total"] = median(te) / median(tm);
+    j["ratio_total_cpu"] = median(ce) / median(cm);
+    j["orderings"] = orderings;
     j["ratio_factor"] = median(teFactor) / median(tmFactor);
     j["cholmod_ordering"] = cs.ordering;
     j["cholmod_flops_amd"] = cs.flopsAmd;
@@ -218,7 +299,10 @@ int compare(const std::string& in, int repeat, bool json) {
             "  OPENBLAS_CORETYPE '{}'\n"
             "marginal (CHOLMOD) {:.3f} s median of {} (min {:.3f}; analyze {:.3f} + factorize {:.3f})\n"
             "Eigen SimplicialLDLT {:.3f} s median (min {:.3f}; factorize {:.3f}; assembly {:.3f})\n"
-            "ratio              {:.1f}x (total), {:.1f}x (factorization only)\n"
+            "ratio              {:.1f}x (total), {:.1f}x (factorization only); CPU time {:.3f} s vs {:.3f} s: {:.1f}x\n"
+            "CHOLMOD stages     analyze AMD {:.3f} s (cpu {:.3f}), METIS {:.3f} s (cpu {:.3f}), both {:.3f} s (cpu {:.3f}); "
+            "factorize after METIS {:.3f} s (cpu {:.3f})\n"
+            "probe              METIS on the node graph: analyze {:.3f} s (cpu {:.3f}), flops {:.4g}, nnz(L) {:.4g}\n"
             "CHOLMOD flops      AMD {:.4g}, METIS {:.4g}; used {} ({:.4g} flops, nnz(L) {:.4g}; Eigen nnz(L) {:.4g})\n"
             "achieved           {:.2f} GFLOP/s in the numeric factorization\n"
             "C (marginal)       [{:.10g} {:.10g} {:.10g}; {:.10g} {:.10g}; {:.10g}]\n"
@@ -230,7 +314,15 @@ int compare(const std::string& in, int repeat, bool json) {
             std::getenv("OPENBLAS_CORETYPE") ? std::getenv("OPENBLAS_CORETYPE") : "", median(tm), repeat,
             *std::min_element(tm.begin(), tm.end()), cs.analyzeSeconds, cs.factorSeconds, median(te),
             *std::min_element(te.begin(), te.end()), median(teFactor), median(teAssemble),
-            median(te) / median(tm), median(teFactor) / median(tmFactor), cs.flopsAmd, cs.flopsMetis,
+            median(te) / median(tm), median(teFactor) / median(tmFactor), median(cm), median(ce),
+            median(ce) / median(cm), orderings["amd"]["analyze_wall"].get<double>(),
+            orderings["amd"]["analyze_cpu"].get<double>(), orderings["metis"]["analyze_wall"].get<double>(),
+            orderings["metis"]["analyze_cpu"].get<double>(), orderings["best"]["analyze_wall"].get<double>(),
+            orderings["best"]["analyze_cpu"].get<double>(), orderings["metis"]["factorize_wall"].get<double>(),
+            orderings["metis"]["factorize_cpu"].get<double>(), orderings["metis_node_graph"]["analyze_wall"].get<double>(),
+            orderings["metis_node_graph"]["analyze_cpu"].get<double>(),
+            orderings["metis_node_graph"]["flops"].get<double>(), orderings["metis_node_graph"]["nnzL"].get<double>(),
+            cs.flopsAmd, cs.flopsMetis,
             cs.ordering, cs.flops, cs.nnzL, er.nnzL, cs.flops / cs.factorSeconds * 1e-9, Cm(0, 0), Cm(0, 1),
             Cm(0, 2), Cm(1, 1), Cm(1, 2), Cm(2, 2), diffC, diffGs, ok ? "EQUAL" : "MISMATCH", peakRssGiB());
     }

@@ -28,6 +28,7 @@ InteractionTerms<2> termsOfFile(const io::SystemFile& f) {
 
 nlohmann::json choleskyJson(const CholeskyStats& s) {
     return {{"ordering", s.ordering},
+            {"ordering_graph", s.blockSize > 1 ? fmt::format("nodes ({0} x {0} blocks)", s.blockSize) : "dofs"},
             {"method", s.method},
             {"flops", s.flops},
             {"flops_amd", s.flopsAmd},

@@ -18,7 +18,8 @@ j = json.load(open(sys.argv[1]))
 print(f"  N = {j['n']}, rattlers = {j['n_rattlers']}, contacts = {j['n_contacts']}, z = {j['z']:.6f}, "
       f"p = {j['pressure']:.6e}")
 if j["floppy"]:
-    print(f"  FLOPPY: {j['n_zero_modes']} zero modes ({j['zero_mode_method']}); no moduli")
+    print(f"  FLOPPY (K_pp singular or indefinite): {j['n_zero_modes']} zero modes, {j['n_negative_modes']} negative "
+          f"modes ({j['zero_mode_method']}); no moduli")
 else:
     print("  C (Voigt e_xx, e_yy, 2e_xy) =")
     for row in j["C"]:

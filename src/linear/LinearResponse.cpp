@@ -12,7 +12,7 @@ LinearResponse<D>::LinearResponse(const InteractionTerms<D>& terms, const Strain
       m_chol(std::make_unique<SparseCholesky>(SparseCholesky::Kind::Cholesky)) {
     const SparseMat& K = m_hessian.blocks.Kpp;
     if (K.rows() == 0) return;
-    m_chol->analyze(K, ordering);
+    m_chol->analyze(K, ordering, D);  // orderings on the node graph
     m_rigid = m_chol->factorize(K) && m_chol->rcond() >= rcondFloppy;
 }
 

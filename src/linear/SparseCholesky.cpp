@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <algorithm>
 #include <cstring>
 
 #include <cholmod.h>
@@ -106,6 +107,94 @@ void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering) {
     cholmod_sparse A = viewUpper(upper);
     m_impl->L = cholmod_analyze(&A, &c);
     finishAnalysis(t0);
+}
+
+void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering, int blockSize) {
+    if (blockSize <= 1) {
+        analyze(upper, ordering);
+        return;
+    }
+    MARGINAL_CHECK(upper.rows() == upper.cols(), "Cholesky: matrix must be square");
+    MARGINAL_CHECK(upper.rows() % blockSize == 0, "Cholesky: {} rows are not whole blocks of {}", upper.rows(),
+                   blockSize);
+    auto& c = m_impl->c;
+    if (m_impl->L) cholmod_free_factor(&m_impl->L, &c);
+    m_ok = false;
+    m_n = upper.rows();
+    const double t0 = now();
+    // the block (node) graph: upper-triangle pattern, one entry per coupled pair of blocks
+    const Index nb = m_n / blockSize;
+    std::vector<int> gp(nb + 1, 0), gi;
+    gi.reserve(static_cast<std::size_t>(upper.nonZeros() / (blockSize * blockSize) + 2 * nb));
+    {
+        std::vector<Index> mark(nb, -1);
+        const int* outer = upper.outerIndexPtr();
+        const int* inner = upper.innerIndexPtr();
+        for (Index cb = 0; cb < nb; ++cb) {
+            gp[cb] = static_cast<int>(gi.size());
+            for (int b = 0; b < blockSize; ++b)
+                for (int q = outer[cb * blockSize + b]; q < outer[cb * blockSize + b + 1]; ++q) {
+                    const Index rb = inner[q] / blockSize;
+                    if (mark[rb] != cb) {
+                        mark[rb] = cb;
+                        gi.push_back(static_cast<int>(rb));
+                    }
+                }
+            std::sort(gi.begin() + gp[cb], gi.end());
+        }
+        gp[nb] = static_cast<int>(gi.size());
+    }
+    cholmod_sparse G;
+    std::memset(&G, 0, sizeof(G));
+    G.nrow = G.ncol = static_cast<size_t>(nb);
+    G.nzmax = gi.size();
+    G.p = gp.data();
+    G.i = gi.data();
+    G.stype = 1;
+    G.itype = CHOLMOD_INT;
+    G.xtype = CHOLMOD_PATTERN;
+    G.dtype = CHOLMOD_DOUBLE;
+    G.sorted = 1;
+    G.packed = 1;
+    std::vector<int> methods;
+    if (ordering != Ordering::Metis) methods.push_back(CHOLMOD_AMD);
+    if (ordering != Ordering::Amd) methods.push_back(CHOLMOD_METIS);
+    cholmod_sparse A = viewUpper(upper);
+    cholmod_factor* best = nullptr;
+    int bestMethod = CHOLMOD_AMD;
+    CholeskyStats st;
+    for (int method : methods) {
+        std::vector<int> pb(nb), perm(m_n);
+        const int ok = method == CHOLMOD_AMD ? cholmod_amd(&G, nullptr, 0, pb.data(), &c)
+                                             : cholmod_metis(&G, nullptr, 0, 0, pb.data(), &c);
+        MARGINAL_CHECK(ok && c.status >= CHOLMOD_OK, "CHOLMOD {} ordering failed (status {})", orderingName(method),
+                       c.status);
+        for (Index k = 0; k < nb; ++k)
+            for (int a = 0; a < blockSize; ++a) perm[k * blockSize + a] = pb[k] * blockSize + a;
+        c.nmethods = 1;
+        c.method[0].ordering = CHOLMOD_GIVEN;
+        c.postorder = 1;
+        cholmod_factor* L = cholmod_analyze_p(&A, perm.data(), nullptr, 0, &c);
+        MARGINAL_CHECK(L != nullptr && c.status >= CHOLMOD_OK, "CHOLMOD analysis failed (status {}): out of memory?",
+                       c.status);
+        (method == CHOLMOD_AMD ? st.flopsAmd : st.flopsMetis) = c.fl;
+        (method == CHOLMOD_AMD ? st.lnzAmd : st.lnzMetis) = c.lnz;
+        if (!best || c.lnz < st.nnzL) {
+            if (best) cholmod_free_factor(&best, &c);
+            best = L;
+            bestMethod = method;
+            st.nnzL = c.lnz;
+            st.flops = c.fl;
+        } else {
+            cholmod_free_factor(&L, &c);
+        }
+    }
+    m_impl->L = best;
+    st.ordering = orderingName(bestMethod);
+    st.method = m_kind == Kind::Cholesky ? "supernodal LL^T" : "simplicial LDL^T";
+    st.blockSize = blockSize;
+    st.analyzeSeconds = now() - t0;
+    m_stats = st;
 }
 
 void SparseCholesky::analyze(const SparseMat& upper, const std::vector<int>& permutation) {

@@ -102,6 +102,25 @@ TEST(Elasticity, ComplianceInvertsC) {
         }
 }
 
+TEST(Elasticity, CholeskyTriesAmdAndMetisAndKeepsTheSmallerFactor) {
+    const auto terms = termsOfFile(reference("packing-N128-p1e-3.txt"));
+    const auto best = elasticity<2>(terms);
+    const auto& s = best.cholesky;
+    EXPECT_GT(s.flopsAmd, 0.0);
+    EXPECT_GT(s.flopsMetis, 0.0);
+    EXPECT_EQ(s.nnzL, std::min(s.lnzAmd, s.lnzMetis));
+    EXPECT_EQ(s.ordering, s.lnzAmd <= s.lnzMetis ? "amd" : "metis");
+    EXPECT_EQ(s.blockSize, 2) << "orderings on the node graph";
+    // each ordering alone gives the same moduli
+    for (auto o : {SparseCholesky::Ordering::Amd, SparseCholesky::Ordering::Metis}) {
+        ElasticityOptions opt;
+        opt.ordering = o;
+        const auto r = elasticity<2>(terms, opt);
+        EXPECT_LT((r.C - best.C).cwiseAbs().maxCoeff(), 1e-12);
+        EXPECT_EQ(r.cholesky.ordering, o == SparseCholesky::Ordering::Amd ? "amd" : "metis");
+    }
+}
+
 TEST(Elasticity, UnstableIsostaticPacking) {
     // z = 4 exactly: with pre-stress C has one negative eigenvalue (K_pp is positive
     // definite), without it C has a zero eigenvalue and no compliance.
@@ -163,7 +182,9 @@ TEST(Elasticity, SimpleShearModulusFromC) {
             const auto r = elasticity<2>(termsOfFile(reference(name)), withPrestress(prestress));
             const double sxx = prestress ? r.stress(0, 0) : 0.0, syy = prestress ? r.stress(1, 1) : 0.0;
             EXPECT_NEAR(r.G_simple_shear, r.C(2, 2) + (3 * syy - sxx) / 4, 1e-12) << name;
-            if (prestress) EXPECT_GT(std::abs(3 * syy - sxx) / 4, 1e-5) << "the test must be able to fail";
+            if (prestress) {
+                EXPECT_GT(std::abs(3 * syy - sxx) / 4, 1e-5) << "the test must be able to fail";
+            }
         }
 }
 

@@ -14,6 +14,8 @@
 // the usual case for 2D packings. Ordering::Best therefore asks for both AMD and METIS
 // explicitly (nmethods = 2); CHOLMOD keeps the one with the smaller nnz(L) (CHOLMOD 3.0,
 // cholmod_analyze), and we report the flop count of each so the choice can be checked.
+// For a Hessian the orderings are cheaper on the node graph (blockSize = D): METIS on the
+// DOF graph of an N = 67712 packing took 1.4 s, longer than the factorization.
 //
 // A failed factorization (matrix not positive definite) or a tiny reciprocal pivot
 // ratio (rcond) is reported through `ok()` / `rcond()`, never hidden: callers turn it
@@ -36,6 +38,7 @@ struct CholeskyStats {
     double flops = 0.0;        ///< flop count of the ordering used
     double nnzL = 0.0;         ///< nonzeros of L
     std::string ordering;      ///< "amd", "metis" or "given"
+    int blockSize = 1;         ///< ordering computed on the graph of blockSize x blockSize blocks
     std::string method;        ///< "supernodal LL^T" or "simplicial LDL^T"
     double analyzeSeconds = 0.0;
     double factorSeconds = 0.0;
@@ -58,6 +61,12 @@ public:
 
     /// Symbolic analysis of the upper-triangle matrix A (see HessianBlocks::Kpp).
     void analyze(const SparseMat& upper, Ordering ordering = Ordering::Best);
+    /// Symbolic analysis with the fill-reducing ordering computed on the graph of the
+    /// blockSize x blockSize blocks (the nodes of a Hessian with D DOFs per node, which
+    /// must be contiguous), expanded to the DOFs. The same orderings as above at a
+    /// fraction of the cost (blockSize^2 fewer graph edges); with Ordering::Best both are
+    /// analysed and the one with the smaller nnz(L) is kept.
+    void analyze(const SparseMat& upper, Ordering ordering, int blockSize);
     /// Symbolic analysis with a given fill-reducing permutation (new index -> old index),
     /// e.g. K_pp's own ordering followed by the strain DOFs.
     void analyze(const SparseMat& upper, const std::vector<int>& permutation);

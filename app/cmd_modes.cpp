@@ -503,7 +503,7 @@ void addModes(CLI::App& app, std::vector<Command>& cmds) {
         ->capture_default_str()->check(CLI::NonNegativeNumber);
     sub->add_option("--reorth", a->reorth,
                     "lanczos: reorthogonalization of the Lanczos bases: auto (full for the D Lambda^2 run when "
-                    "n * steps <= 5e7, none for SLQ) | full | none")
+                    "n * steps <= 1e7, none for SLQ) | full | none")
         ->capture_default_str()->check(CLI::IsMember({"auto", "full", "none"}));
     sub->add_option("--slq-vectors", a->slqVectors, "lanczos: random vectors of the stochastic Lanczos DOS")
         ->capture_default_str()->check(CLI::PositiveNumber);

@@ -127,15 +127,17 @@ void lanczosRoute(const ModeProblem<D>& p, const ModesOptions& opt, ModesAnalysi
     MARGINAL_CHECK(lambda1 > 0.0, "lowest modes: non-positive lowest eigenvalue {} (unstable configuration)",
                    lambda1);
 
-    // parallel (OpenMP) sparse products need row-major storage; K is symmetric
-    const Eigen::SparseMatrix<double, Eigen::RowMajor, int> Kr = p.K;
-    const LinearOperator K = [&Kr](const VecX& x, VecX& y) { y.noalias() = Kr * x; };
+    // NOTE: column-major K, so Eigen does not parallelize the product with OpenMP: the
+    // product is memory bound, and on an oversubscribed machine an OpenMP region per
+    // Lanczos step was measured 15x slower than one thread (N = 16384, load 19 on 2 cores).
+    const SparseMat& Kc = p.K;
+    const LinearOperator K = [&Kc](const VecX& x, VecX& y) { y.noalias() = Kc * x; };
 
     // D Lambda^2 measure from the simple-shear coupling vector
     t = now();
     LanczosOptions lo;
     lo.steps = opt.measureSteps;
-    lo.reorthogonalize = opt.measureReorth < 0 ? static_cast<double>(n) * opt.measureSteps <= 5e7
+    lo.reorthogonalize = opt.measureReorth < 0 ? static_cast<double>(n) * opt.measureSteps <= 1e7
                                                : opt.measureReorth == 1;
     lo.projectTranslations = D;
     const LanczosResult l = lanczos(K, p.coupling(ModeProblem<D>::kSimpleShear), lo);
@@ -161,7 +163,7 @@ void lanczosRoute(const ModeProblem<D>& p, const ModesOptions& opt, ModesAnalysi
         t = now();
         LanczosOptions li = lo;
         li.steps = opt.inverseSteps;
-        li.reorthogonalize = static_cast<double>(n) * opt.inverseSteps <= 5e7;
+        li.reorthogonalize = static_cast<double>(n) * opt.inverseSteps <= 1e7;
         a.dlambda2InverseRun = lanczos(Kinv, p.coupling(ModeProblem<D>::kSimpleShear), li);
         a.measureInverseSeconds = now() - t;
     }
@@ -177,7 +179,7 @@ void lanczosRoute(const ModeProblem<D>& p, const ModesOptions& opt, ModesAnalysi
         t = now();
         SlqOptions si = opt.slq;
         si.steps = opt.slqInverseSteps;
-        si.reorthogonalize = static_cast<double>(n) * si.steps <= 5e7;
+        si.reorthogonalize = static_cast<double>(n) * si.steps <= 1e7;
         const SlqResult slqi = stochasticLanczosQuadrature(Kinv, n, D, si);
         a.dosInverseRuns = slqi.runs;
         a.slqSolves = slqi.matvecs;

@@ -78,11 +78,16 @@ if(MARGINAL_TESTS)
   target_compile_definitions(marginal_tests PRIVATE
     MARGINAL_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     MARGINAL_REFERENCE_DIR="${CMAKE_SOURCE_DIR}/../shared/reference-data")
-  gtest_discover_tests(marginal_tests PROPERTIES LABELS "fast;sanitize" DISCOVERY_TIMEOUT 120)
-  # Command-line tests (scripts driving build/bin/marginal), one fragment per area.
-  foreach(area core linear modes rheology io)
-    include(${CMAKE_SOURCE_DIR}/cmake/${area}-tests.cmake OPTIONAL)
-  endforeach()
+  # NOTE: one label only: gtest_discover_tests flattens a list value ("a;b") into separate
+  # property names, which once left the sanitizer build with no labelled test at all.
+  gtest_discover_tests(marginal_tests PROPERTIES LABELS fast DISCOVERY_TIMEOUT 120)
+  # Command-line tests (scripts driving build/bin/marginal), one fragment per area. Not in
+  # the sanitizer build, which builds only marginal_tests (make test-asan).
+  if(NOT MARGINAL_SANITIZE)
+    foreach(area core linear modes rheology io)
+      include(${CMAKE_SOURCE_DIR}/cmake/${area}-tests.cmake OPTIONAL)
+    endforeach()
+  endif()
 endif()
 
 if(MARGINAL_BENCH)

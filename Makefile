@@ -17,20 +17,19 @@ run: build
 	@bash scripts/main-job.sh $(BUILD)/bin/marginal out
 
 test: build
-	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -L fast
+	@cd $(BUILD) && ctest --output-on-failure --no-tests=error -j $(JOBS) -L fast
 	@$(MAKE) --no-print-directory test-asan
 
 # Unit and consistency tests under AddressSanitizer + UndefinedBehaviorSanitizer.
 test-asan: deps
 	@cmake -S . -B $(BUILD)-asan -DCMAKE_BUILD_TYPE=Debug -DMARGINAL_SANITIZE=ON -DMARGINAL_BENCH=OFF >/dev/null
 	@cmake --build $(BUILD)-asan -j $(JOBS) --target marginal_tests
-	@cd $(BUILD)-asan && ctest --output-on-failure -j $(JOBS) -L sanitize -E Slow
+	@cd $(BUILD)-asan && ctest --output-on-failure --no-tests=error -j $(JOBS) -L fast -E Slow
 
 bench: build
 	@bash bench/run-all.sh $(BUILD)
 
 validate: build
-	@cd $(BUILD) && ctest --output-on-failure -L validate
 	@bash tests/validation/run-all.sh $(BUILD)/bin/marginal
 
 clean:

@@ -242,7 +242,7 @@ void addModuli(CLI::App& app, std::vector<Command>& cmds) {
     auto out = std::make_shared<std::string>();
     auto noCompliance = std::make_shared<bool>(false);
     auto ordering = std::make_shared<std::string>("best");
-    auto denseLimit = std::make_shared<long>(2000);
+    auto denseLimit = std::make_shared<long>(1000);
     sub->add_option("input", *in, "packing or network (.h5 or text)")->required();
     sub->add_flag("--no-prestress", *noPrestress,
                   "drop the pre-stress: every contact/bond a spring at its current length (default: full Hessian)");
@@ -250,7 +250,8 @@ void addModuli(CLI::App& app, std::vector<Command>& cmds) {
     sub->add_option("-o,--output", *out,
                     "also write the non-affine displacement fields per unit strain [d] (.h5: HDF5, else text)");
     sub->add_flag("--no-compliance", *noCompliance, "skip the stress-control route (S, ||S C - 1||)");
-    sub->add_option("--ordering", *ordering, "fill-reducing ordering of K_pp: best (AMD and METIS, keep the better), amd, metis")
+    sub->add_option("--ordering", *ordering,
+                    "fill-reducing ordering of K_pp: best (AMD and METIS, keep the smaller factor), amd, metis")
         ->capture_default_str()->check(CLI::IsMember({"best", "amd", "metis"}));
     sub->add_option("--dense-limit", *denseLimit,
                     "floppy systems: count zero modes densely up to this many DOFs, beyond by shift-invert Lanczos")
@@ -355,7 +356,8 @@ void addHessian(CLI::App& app, std::vector<Command>& cmds) {
     auto json = std::make_shared<bool>(false);
     sub->add_option("input", *in, "packing or network (.h5 or text)")->required();
     sub->add_option("-o,--output", *out, "output directory (created, or replaced once complete)")->required();
-    sub->add_flag("--no-prestress", *noPrestress, "each contact a spring at its current length (default: full Hessian)");
+    sub->add_flag("--no-prestress", *noPrestress,
+                  "each contact a spring at its current length (default: full Hessian)");
     sub->add_flag("--json", *json, "print one JSON object instead of the summary");
     cmds.push_back({sub, [=]() {
         const double t0 = now();
@@ -464,7 +466,9 @@ void addNetwork(CLI::App& app, std::vector<Command>& cmds) {
     auto allowLow = std::make_shared<bool>(false);
     auto rkappa = std::make_shared<double>(0.0);
     auto rjson = std::make_shared<bool>(false);
-    rc->add_option("input", *rin, "packing or network (.h5 or text); a z ~ 6 packing (p ~ 0.1) reaches any z in 4..6")
+    rc->add_option("input", *rin,
+                   "packing or network (.h5 or text); a strongly compressed packing (p = 0.1 gives z ~ 5.5) "
+                   "reaches any z between 4 and its own")
         ->required();
     rc->add_option("--z", *z, "target coordination z = 2 N_bonds / N_nodes (dimensionless)")->required();
     rc->add_option("--seed", *seed, "random seed of the tie breaking (Rng stream 2)")->capture_default_str();

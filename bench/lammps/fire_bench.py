@@ -169,13 +169,13 @@ def main():
                  f"{start['energy']!r}, max force {e['max_force']!r} vs {start['max_force']!r}")
 
     # 3a. marginal
-    for spec in a.threads.split(","):
+    for spec in filter(None, a.threads.split(",")):
         # "2p": 2 threads with OMP_WAIT_POLICY=passive (threads sleep at barriers instead of spinning)
         threads = spec.rstrip("p")
         env = dict(os.environ, OMP_NUM_THREADS=threads)
         if spec.endswith("p"):
             env["OMP_WAIT_POLICY"] = "passive"
-        for variant in a.variants.split(","):
+        for variant in filter(None, a.variants.split(",")):
             tag = f"{variant}-t{spec}"
             extra = {"newton": [], "no-newton": ["--no-newton"], "fire2": ["--fire2", "--no-newton"]}[variant]
             j, wall, cpu = marginal_json(a.marginal, ["relax", "init.txt", "-o", f"marginal-{tag}.h5",
@@ -190,8 +190,8 @@ def main():
     # 3b. LAMMPS, 4. its final state judged by marginal
     flavours = {"classic": {"hsb": "no", "idelay": "no", "tmin": 0.0, "vdfmax": 0, "delay": 6},
                 "fire2": {"hsb": "yes", "idelay": "yes", "tmin": 0.02, "vdfmax": 2000, "delay": 5}}
-    for flavour in a.lammps_fire.split(","):
-        for pair in a.lammps_pairs.split(","):
+    for flavour in filter(None, a.lammps_fire.split(",")):
+        for pair in filter(None, a.lammps_pairs.split(",")):
             tag = pair if flavour == "classic" else f"{pair}-{flavour}"
             log = f"lmp-{tag}.log"
             _, wall, cpu = run_timed(lammps_cmd(a.lmp, "in.fire", log, dict({
@@ -250,7 +250,7 @@ def report(results, tol, bw=None):
                                                    f"{s['max_force_diff_nm_hooke']:.1e}"
                                                    if "max_force_diff_nm_hooke" in s else ""))
         hdr = (f"  {'run':<24}{'cores':>6}{'iter':>8}{'f-evals':>8}{'loop s':>9}{'wall s':>9}{'cpu s':>9}"
-               f"{'cpu us/it':>10}{'energy':>17}{'max|F|':>11}  ok")
+               f"{'cpu us/it':>10}{'energy':>17}{'max|F|':>12}  ok")
         print(hdr)
         print("  " + "-" * (len(hdr) - 2))
         rows = []
@@ -265,7 +265,7 @@ def report(results, tol, bw=None):
         for row in rows:
             ok = "yes" if row[9] < tol else "NO"
             print(f"  {row[0]:<24}{row[1]:>6}{row[2]:>8}{row[3]:>8}{row[4]:>9.2f}{row[5]:>9.2f}{row[6]:>9.2f}"
-                  f"{row[7]:>10.1f}{row[8]:>17.11g}{row[9]:>11.3e}  {ok}")
+                  f"{row[7]:>10.1f}{row[8]:>17.11g}{row[9]:>12.4e}  {ok}")
         print("  (loop s: the minimization's own wall clock; wall/cpu s: the whole process; f-evals: LAMMPS "
               "evaluates forces once more after every velocity reset)")
         if bw:

@@ -54,7 +54,8 @@ Points<D> LinearResponse<D>::expand(const VecX& reduced) const {
 
 template <int D>
 VecX LinearResponse<D>::reduce(const Points<D>& field) const {
-    MARGINAL_CHECK(field.cols() == nodes(), "linear response: field has {} nodes, the system {}", field.cols(), nodes());
+    MARGINAL_CHECK(field.cols() == nodes(), "linear response: field has {} nodes, the system {}", field.cols(),
+                   nodes());
     VecX out(m_hessian.map.nDofs);
     for (Index i = 0; i < nodes(); ++i) {
         const Index d = m_hessian.map.dof[i];

@@ -42,7 +42,8 @@ Network<D> pdNetwork(const Packing<D>& packing, double stiffness, std::vector<In
     Network<D> net;
     net.cell = packing.cell;
     net.positions.resize(D, static_cast<Index>(particle.size()));
-    for (Index q = 0; q < static_cast<Index>(particle.size()); ++q) net.positions.col(q) = packing.positions.col(particle[q]);
+    for (Index q = 0; q < static_cast<Index>(particle.size()); ++q)
+        net.positions.col(q) = packing.positions.col(particle[q]);
     for (const auto& c : contacts) {
         if (rattler[c.i] || rattler[c.j]) continue;
         Bond<D> b;
@@ -79,7 +80,8 @@ CutReport cutNetwork(Network<D>& net, const CutOptions& opt) {
     // keep the largest bond count with 2 N_b / N <= target
     const Index keep = std::min<Index>(nb, static_cast<Index>(std::floor(opt.targetZ * n / 2.0 + 1e-9)));
     std::vector<Index> z = bondCounts(net);
-    for (const auto& b : net.bonds) MARGINAL_CHECK(b.i != b.j, "cannot cut a network with a bond from node {} to itself", b.i);
+    for (const auto& b : net.bonds)
+        MARGINAL_CHECK(b.i != b.j, "cannot cut a network with a bond from node {} to itself", b.i);
     const Index minBonds = D + 1;
     // incidence lists (bond indices per node)
     std::vector<Index> start(n + 1, 0), inc(2 * nb);

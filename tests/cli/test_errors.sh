@@ -18,7 +18,6 @@ trap 'rm -rf "$work"' EXIT
 out=$work/out
 failures=0
 checks=0
-blank_lines=0
 
 fail() {
     echo "FAIL: $*" >&2
@@ -36,9 +35,9 @@ expect() {
     local what="marginal $*"
     [ "$rc" -eq "$want" ] || fail "$what: exit status $rc, expected $want ($(head -c 300 "$work/stderr"))"
     local lines
-    lines=$(grep -c . "$work/stderr")
-    [ "$lines" -eq 1 ] || fail "$what: $lines non-empty lines on stderr, expected 1: $(head -c 500 "$work/stderr")"
-    if grep -q '^$' "$work/stderr"; then blank_lines=$((blank_lines + 1)); fi
+    lines=$(wc -l <"$work/stderr")
+    [ "$lines" -eq 1 ] && grep -q . "$work/stderr" ||
+        fail "$what: $lines lines on stderr, expected exactly one (non-empty): $(head -c 500 "$work/stderr")"
     grep -qF -- "$fragment" "$work/stderr" || fail "$what: stderr lacks '$fragment': $(cat "$work/stderr")"
     [ ! -s "$work/stdout" ] || fail "$what: printed on stdout: $(head -c 200 "$work/stdout")"
     [ -z "$(ls -A "$out")" ] || fail "$what: left files behind: $(ls -A "$out" | tr '\n' ' ')"
@@ -113,12 +112,9 @@ checks=$((checks + 1))
 (cd "$work" && "$bin" export "$ref/packing-N64-p1e-2.txt" -o "$out/dir" >"$work/stdout" 2>"$work/stderr")
 rc=$?
 [ "$rc" -eq 1 ] || fail "export -o DIRECTORY: exit status $rc, expected 1"
-[ "$(grep -c . "$work/stderr")" -eq 1 ] || fail "export -o DIRECTORY: stderr: $(cat "$work/stderr")"
+[ "$(wc -l <"$work/stderr")" -eq 1 ] || fail "export -o DIRECTORY: stderr: $(cat "$work/stderr")"
 [ "$(ls -A "$out")" = "dir" ] && [ -z "$(ls -A "$out/dir")" ] || fail "export -o DIRECTORY left files: $(ls -RA "$out")"
 
-if [ "$blank_lines" -gt 0 ]; then
-    echo "NOTE: $blank_lines error message(s) were preceded by an empty line on stderr" >&2
-fi
 if [ "$failures" -gt 0 ]; then
     echo "test_errors: $failures of $checks checks failed" >&2
     exit 1

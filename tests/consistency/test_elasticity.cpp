@@ -304,7 +304,8 @@ TEST(ElasticitySlow, SchurComplementEqualsFiniteStrain) {
         sxy[sign > 0 ? 0 : 1] = st.stress(0, 1);
     }
     const double gss = (sxy[0] - sxy[1]) / (2 * h);
-    RecordProperty("G_simple_shear_relative_difference", fmt::format("{:.3e}", std::abs(gss - r.G_simple_shear) / scale));
+    RecordProperty("G_simple_shear_relative_difference",
+                   fmt::format("{:.3e}", std::abs(gss - r.G_simple_shear) / scale));
     EXPECT_NEAR(gss, r.G_simple_shear, 1e-5 * scale);
     RecordProperty("seconds", std::to_string(elapsed()));
 }

@@ -93,7 +93,8 @@ TEST(HessianFd, HarmonicContactEvaluator) {
             }
         }
         PairDerivatives<2> d;
-        EXPECT_FALSE(HarmonicContact{k}.evaluate<2>(r * (1.01 * R / dist), R, true, d)) << "no contact beyond R_i + R_j";
+        EXPECT_FALSE(HarmonicContact{k}.evaluate<2>(r * (1.01 * R / dist), R, true, d))
+            << "no contact beyond R_i + R_j";
     }
 }
 

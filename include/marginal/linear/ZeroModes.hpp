@@ -24,7 +24,7 @@ namespace marginal {
 
 struct ZeroModeOptions {
     double tol = 1e-10;       ///< |lambda| <= tol * lambda_max counts as zero
-    Index denseLimit = 2000;  ///< dense eigenvalues up to this size
+    Index denseLimit = 1000;  ///< dense eigenvalues up to this size (Eigen, O(n^3))
     Index maxModes = 1024;    ///< Lanczos: most eigenvalues requested
     double shift = 1e-8;      ///< Lanczos: sigma = -shift * scale
 };

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -245,6 +246,16 @@ std::string human(const json& r) {
                                              r["gruneisen_check"]["n_modes"].get<long>(),
                                              r["gruneisen_check"]["max_rel_error"].get<double>(),
                                              r["gruneisen_check"]["step"].get<double>()));
+    const auto& t = r["timings"];
+    if (r["method"] == "dense")
+        line("time", fmt::format("eigen {:.3f} s, extended {:.3f} s, direct {:.3f} s", t["eigen"].get<double>(),
+                                 t["extended"].get<double>(), t["direct"].get<double>()));
+    else
+        line("time", fmt::format("lowest modes {:.3f} s, D Lambda^2 {:.3f} + {:.3f} s (K, K^+), DOS {:.3f} + {:.3f} s "
+                                 "(K, K^+), direct {:.3f} s",
+                                 t["lowest_modes"].get<double>(), t["dlambda2_lanczos"].get<double>(),
+                                 t["dlambda2_lanczos_inverse"].get<double>(), t["dos_slq"].get<double>(),
+                                 t["dos_slq_inverse"].get<double>(), t["direct"].get<double>()));
     line("seconds", fmt::format("{:.3f}", r["seconds"].get<double>()));
     return s;
 }
@@ -325,9 +336,16 @@ InteractionTerms<2> termsOfFile(const io::SystemFile& f) {
     return f.isPacking() ? termsOf(f.packing()) : termsOf(f.network());
 }
 
-int runOne(const ModesArgs& args) {
+// --vectors without -o: the eigenvectors go next to the input, IN with its extension
+// replaced by ".modes.h5" (packing.h5 -> packing.modes.h5).
+std::string defaultVectorsOutput(const std::string& input) {
+    return std::filesystem::path(input).replace_extension(".modes.h5").string();
+}
+
+int runOne(ModesArgs args) {
     const double t0 = now();
     const std::string& in = args.inputs.front();
+    if (args.vectors && args.out.empty()) args.out = defaultVectorsOutput(in);
     const auto f = io::read(in);
     const auto terms = termsOfFile(f);
     const auto a = analyzeModes<2>(terms, modesOptions(args));
@@ -470,7 +488,9 @@ void addModes(CLI::App& app, std::vector<Command>& cmds) {
                     "lower edge of the bins [sqrt(k/m)] (default: the lowest mode frequency)");
     sub->add_option("--omega-max", a->omegaMax,
                     "upper edge of the bins [sqrt(k/m)] (default: the highest mode frequency)");
-    sub->add_flag("--vectors", a->vectors, "write the eigenvectors to the output file (-o), [modes, D N_active]");
+    sub->add_flag("--vectors", a->vectors,
+                  "write the eigenvectors [modes, D N_active] (dimensionless, unit norm) to the output file: -o OUT, "
+                  "default IN with its extension replaced by .modes.h5");
     sub->add_option("-o,--output", a->out,
                     "output file: .h5/.hdf5 = HDF5 datasets (omega, lambda_shear, ..., vectors, nodes, report_json), "
                     "else the JSON report (with vectors and nodes)");
@@ -523,7 +543,6 @@ void addModes(CLI::App& app, std::vector<Command>& cmds) {
         if (args.omegaMin < 0.0 || args.omegaMax < 0.0) return usage("--omega-min / --omega-max must be positive");
         if (args.omegaMax > 0.0 && args.omegaMax <= args.omegaMin)
             return usage(fmt::format("--omega-max ({}) must exceed --omega-min ({})", args.omegaMax, args.omegaMin));
-        if (args.vectors && args.out.empty()) return usage("--vectors needs an output file (-o OUT)");
         if (args.inputs.size() > 1 && !args.average)
             return usage(fmt::format("{} inputs given: use one input, or several with --average", args.inputs.size()));
         if (args.average && args.vectors) return usage("--vectors is for a single input (not with --average)");

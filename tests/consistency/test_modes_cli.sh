@@ -19,6 +19,15 @@ trap 'rm -rf "$tmp"' EXIT
 "$bin" modes "$ref/packing-N64-p1e-2.txt" --vectors -o "$tmp/m.json" > /dev/null
 "$bin" modes "$ref/packing-N64-p1e-2.txt" "$ref/packing-N128-p1e-3.txt" --average --json \
   --no-prestress > "$tmp/avg.json"
+# the ensemble on explicit common bins, and each member alone on the same bins
+bins=(--bins 12 --omega-min 0.01 --omega-max 3)
+"$bin" modes "$ref/packing-N64-p1e-2.txt" "$ref/packing-N128-p1e-3.txt" --average --json "${bins[@]}" \
+  > "$tmp/avgb.json"
+"$bin" modes "$ref/packing-N64-p1e-2.txt" --json "${bins[@]}" > "$tmp/m1.json"
+"$bin" modes "$ref/packing-N128-p1e-3.txt" --json "${bins[@]}" > "$tmp/m2.json"
+# --vectors without -o: IN with the extension replaced by .modes.h5
+cp "$ref/packing-N64-p1e-2.txt" "$tmp/copy.txt"
+"$bin" modes "$tmp/copy.txt" --vectors --json > "$tmp/dv.json"
 
 $py - "$tmp" "$ref" <<'EOF'
 import json, sys, math
@@ -71,6 +80,17 @@ assert len(avg["dos"]["density"]) == 50 and len(avg["dos"]["stderr"]) == 50
 g = [x["G_direct"] for x in avg["files"]]
 assert abs(avg["G_direct"]["mean"] - np.mean(g)) < 1e-14
 assert abs(avg["G_direct"]["stderr"] - np.std(g, ddof=1) / math.sqrt(2)) < 1e-14
+# ensemble curves: mean and standard error of the members' curves on the common bins
+avgb, m1, m2 = load("avgb.json"), load("m1.json"), load("m2.json")
+assert np.allclose(avgb["dos"]["edges"], m1["dos"]["edges"], rtol=1e-15) and len(avgb["dos"]["edges"]) == 13
+for key in ("dos", "dlambda2"):
+    s = np.array([m1[key]["density"], m2[key]["density"]])
+    assert np.allclose(avgb[key]["density"], s.mean(0), rtol=1e-13, atol=0), key
+    assert np.allclose(avgb[key]["stderr"], s.std(0, ddof=1) / math.sqrt(2), rtol=1e-12, atol=1e-300), key
+    assert max(avgb[key]["stderr"]) > 0, key
+dv = load("dv.json")
+assert dv["output"] == f"{tmp}/copy.modes.h5", dv["output"]
+assert h5py.File(dv["output"], "r")["vectors"].shape == (116, 118)
 print("modes CLI: ok")
 EOF
 
@@ -85,7 +105,7 @@ expect() {  # expect STATUS command...
   if [ "$(wc -l < "$tmp/err")" -gt 1 ]; then echo "more than one error line: $*"; cat "$tmp/err"; exit 1; fi
 }
 expect 1 "$bin" modes "$tmp/missing.txt"
-expect 2 "$bin" modes "$ref/packing-N64-p1e-2.txt" --vectors
+expect 2 "$bin" modes "$ref/packing-N64-p1e-2.txt" "$ref/packing-N64-p1e-2.txt" --average --vectors
 expect 2 "$bin" modes "$ref/packing-N64-p1e-2.txt" "$ref/packing-N128-p1e-3.txt"
 expect 2 "$bin" modes "$ref/packing-N64-p1e-2.txt" --sigma 1
 expect 2 "$bin" modes "$ref/packing-N64-p1e-2.txt" --bin-scale cubic

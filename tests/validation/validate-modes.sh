@@ -20,10 +20,10 @@
 # (SLQ DOS, D Lambda^2 quadrature, lowest modes) agrees with the dense one on one network.
 # Pressures are limited to N Delta z >~ 50 (below, omega* falls under the lowest
 # frequencies of the periodic box: at p = 1e-4, N = 512, Delta z ~ 0.04).
-# Usage: validate-modes.sh MARGINAL [WORKDIR]   (env: VALIDATE_MODES_N, _SEEDS, _PRESSURES)
+# Usage: validate-modes.sh MARGINAL [WORKDIR (out/validate/modes; existing packings are reused)]   (env: VALIDATE_MODES_N, _SEEDS, _PRESSURES)
 set -euo pipefail
 bin=$1
-work=${2:-${TMPDIR:-/tmp}/validate-modes}
+work=${2:-out/validate/modes}
 mkdir -p "$work"
 n=${VALIDATE_MODES_N:-512}
 seeds=${VALIDATE_MODES_SEEDS:-"1 2 3"}

@@ -5,8 +5,8 @@
 #    route (bench_modes_dense: LAPACKE dsyevd / dsyevr) vs numpy.linalg.eigh (dsyevd) on
 #    the very same matrix (.npy), same OpenBLAS, same thread count; modes per second,
 #    best of BENCH_REPEAT runs, ratio marginal / numpy. Then `marginal modes` end to end.
-# 2. Large: an N = 65536 packing (bench/results/p65536.h5 if another benchmark cached it,
-#    else made at fixed phi = 0.86): `marginal modes --method lanczos`: the lowest 20 modes,
+# 2. Large: an N = 65536 packing (p = 1e-4 if bench/results/p65536.h5 exists, else a relaxed
+#    tiling at p ~ 8e-3, see below): `marginal modes --method lanczos`: the lowest 20 modes,
 #    D Lambda^2 by Lanczos from K_p,gamma and the DOS by stochastic Lanczos quadrature,
 #    with their time and error estimates (goal <= 30 s each on 2 cores).
 # Environment: BENCH_REPEAT (3), BENCH_THREADS (nproc), BENCH_MODES_PACKING (packing of part 2),
@@ -90,25 +90,45 @@ echo "  load average now: $(cut -d' ' -f1-3 /proc/loadavg)"
 
 # ---------------------------------------------------------------- 2. large
 [ "${BENCH_MODES_LARGE:-1}" = 0 ] && exit 0
-packing=${BENCH_MODES_PACKING:-$res/p65536.h5}
-if [ ! -s "$packing" ]; then
-  packing=$res/p65536-phi086.h5
-  if [ ! -s "$packing" ]; then
-    echo "making $packing: marginal pack --n 65536 --phi 0.86 --seed 1"
-    /usr/bin/time -f "pack: %e s" "$bin/marginal" pack --n 65536 --phi 0.86 --seed 1 -o "$packing" > /dev/null
+# The packing: BENCH_MODES_PACKING, else bench/results/p65536.h5 (N = 65536, p = 1e-4, made
+# by bench/run-elasticity.sh with BENCH_MAKE_P65536=1), else the stand-in
+# bench/results/p65536-tiled-relaxed.h5: the N = 16384, phi = 0.86 packing of the
+# elasticity benchmark tiled 2 x 2, every particle displaced by up to +-0.1 d (seed 1,
+# bench/modes/tile_packing.py) and relaxed at fixed cell (FIRE + Newton). That is a genuine
+# N = 65536 jammed packing (not a periodic copy), at p ~ 8e-3 instead of 1e-4; making it
+# took 2250 s on the 2 shared cores, so it is made only if missing.
+packing=${BENCH_MODES_PACKING:-}
+if [ -z "$packing" ]; then
+  if [ -s "$res/p65536.h5" ]; then
+    packing=$res/p65536.h5
+  else
+    packing=$res/p65536-tiled-relaxed.h5
+    if [ ! -s "$packing" ]; then
+      base=$res/n16384-phi086.h5
+      if [ ! -s "$base" ]; then
+        echo "making $base: marginal pack --n 16384 --phi 0.86 --seed 1"
+        "$bin/marginal" pack --n 16384 --phi 0.86 --seed 1 -o "$base" > /dev/null
+      fi
+      echo "making $packing: 2 x 2 tiling of $base, displaced by +-0.1, relaxed (tens of minutes)"
+      /usr/bin/python3 bench/modes/tile_packing.py "$base" 2 0.1 1 "$tmp/tiled.txt"
+      "$bin/marginal" relax "$tmp/tiled.txt" -o "$packing" --json > "$res/p65536-tiled-relaxed.json"
+    fi
   fi
 fi
 echo "== large: $packing, --method lanczos --k 20"
+"$bin/marginal" info "$packing" --json > "$tmp/info.json"
 /usr/bin/time -f "%e %M" -o "$tmp/time" "$bin/marginal" modes "$packing" --method lanczos --k 20 --json \
   > "$res/modes-65536.json"
-/usr/bin/python3 - "$res" "$tmp/time" <<'EOF'
+/usr/bin/python3 - "$res" "$tmp/time" "$tmp/info.json" <<'EOF'
 import json, sys
 import numpy as np
 res, tfile = sys.argv[1], sys.argv[2]
 r = json.load(open(f"{res}/modes-65536.json"))
+info = json.load(open(sys.argv[3]))
 wall, rss = open(tfile).read().split()
 t, lz = r["timings"], r["lanczos"]
-print(f"  N = {r['n']} ({r['n_active']} active, {r['n_dofs']} DOFs), {r['n_contacts']} contacts; "
+print(f"  N = {r['n']} ({r['n_active']} active, {r['n_dofs']} DOFs), {r['n_contacts']} contacts, "
+      f"p = {info['pressure']:.3g}, phi = {info['phi']:.4f}; "
       f"total {float(wall):.1f} s wall, peak {int(rss) / 1024:.0f} MB")
 print(f"  lowest {lz['k']} modes (shift-invert, sigma = {lz['sigma']}): {t['lowest_modes']:.1f} s, "
       f"{lz['solves']} solves, residual {lz['residual']:.1e}; omega_1 = {r['omega'][0]:.6g}")

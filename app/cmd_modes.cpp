@@ -158,6 +158,17 @@ json report(const std::string& input, const io::SystemFile& f, const ModesAnalys
             "D(omega) <Lambda^2>(omega) = (1/M) sum_n Lambda_n^2 delta(omega - omega_n) binned per unit omega, "
             "Lambda_n = v_n . K_p,gamma (simple shear); G_affine - G = (M/V) int dlambda2 / omega^2";
     }
+    if (!a.exactMeasures && a.dlambda2Run.steps() > 0 && a.nModes > 0) {
+        // the D Lambda^2 measure itself: the Gauss rule of the Lanczos run from K_p,gamma
+        const Quadrature q = gaussQuadrature(a.dlambda2Run);
+        r["dlambda2_quadrature"] = {
+            {"lambda", toJson(q.nodes)},
+            {"omega", toJson(VecX(q.nodes.cwiseMax(0.0).cwiseSqrt()))},
+            {"weights", toJson(VecX(q.weights / static_cast<double>(a.nModes)))},
+            {"steps", a.dlambda2Run.steps()},
+            {"normalization", "Gauss nodes lambda = omega^2 and weights of (1/M) sum_n Lambda_n^2 delta(lambda - "
+                              "lambda_n); the weights sum to |K_p,gamma|^2 / M"}};
+    }
     r["G_affine"] = num(a.G.affine);
     r["G_from_modes"] = num(a.G.fromModes);
     r["G_extended_modes"] = num(a.G.fromExtendedModes);

@@ -67,6 +67,14 @@ assert lo <= lz["G_direct"] * (1 + 1e-10) and hi >= lz["G_direct"] * (1 - 1e-10)
 dense = json.load(open(f"{ref}/packing-N128-p1e-3.modes.json"))
 assert np.allclose(lz["omega"], dense["omega"][:8], rtol=1e-9, atol=0)
 assert "error" in lz["dos"] and "resolution" in lz["dos"]
+# the D Lambda^2 Gauss rule (m steps) reproduces the first 2m moments of the reference measure
+q = lz["dlambda2_quadrature"]; m = q["steps"]
+lam, wt = np.array(q["lambda"]), np.array(q["weights"])
+wr, Lr = np.array(dense["omega"]), np.array(dense["Lambda"])
+assert m == 80 and len(lam) == m
+for j in range(2 * m):
+    exact = (Lr ** 2 * wr ** (2 * j)).sum() / len(wr)
+    assert abs((wt * lam ** j).sum() / exact - 1) < 1e-8, (j, (wt * lam ** j).sum(), exact)
 # output files
 f = h5py.File(f"{tmp}/m.h5", "r")
 V = f["vectors"][()]

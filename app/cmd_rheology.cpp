@@ -73,6 +73,25 @@ Loaded load(const DampingArgs& a) {
     return l;
 }
 
+// The limits, or exit status 4 with one line when K restricted to the translations is
+// singular or indefinite: a floppy or unstable system has no linear viscoelastic response.
+struct Rigidity {
+    ModulusLimits limits;
+    bool rigid = true;
+};
+
+Rigidity rigidity(const std::string& verb, const Loaded& l, const DampingArgs& a) {
+    Rigidity r{modulusLimits(l.system), true};
+    if (!r.limits.rigid) {
+        r.rigid = false;
+        std::cerr << fmt::format("marginal {}: error: {}: the stiffness matrix on the {} translational degrees of "
+                                 "freedom (rattlers removed, uniform translations fixed) is singular or indefinite: the "
+                                 "system is floppy or unstable and G*(omega) is undefined (see `marginal moduli {}`)\n",
+                                 verb, a.input, l.system.nU, a.input);
+    }
+    return r;
+}
+
 nlohmann::json systemJson(const Loaded& l, const DampingArgs& a) {
     const auto& s = l.system;
     nlohmann::json j;
@@ -133,7 +152,9 @@ void addRheologyVerb(CLI::App& app, std::vector<Command>& cmds) {
         "rheology",
         "Complex shear modulus G*(omega) = G' + i G'' of a damped packing or network (thesis 2.6, ch. 6):\n"
         "(K + i omega B) Q* = V dsigma e_gamma, G* = dsigma / gamma*. Also the static modulus, the dynamic\n"
-        "viscosity eta0 = lim G''/omega and the high-frequency limits.\n"
+        "viscosity eta0 = lim G''/omega and the high-frequency limits. Units: k = d = tau1 = 1 (G in k, omega\n"
+        "in 1/tau1, eta in k tau1). Exit status 3 if the fast method or the equivalent damping does not\n"
+        "converge, 4 if the system is floppy or unstable (K on the translations not positive definite).\n"
         "Example: marginal rheology packing.h5 --damping contact --beta 1 --json");
     auto a = std::make_shared<DampingArgs>();
     addDampingOptions(sub, *a);
@@ -185,7 +206,9 @@ void addRheologyVerb(CLI::App& app, std::vector<Command>& cmds) {
         mo.fast.splitRatio = *splitRatio;
         mo.alpha = *alpha;
         mo.stressAmplitude = *amplitude;
-        const ModulusLimits lim = modulusLimits(l.system);
+        const Rigidity rg = rigidity("rheology", l, *a);
+        if (!rg.rigid) return kFloppy;
+        const ModulusLimits& lim = rg.limits;
         if (!lim.stable)
             std::cerr << fmt::format("marginal rheology: warning: G_static = {:.6e} <= 0: the system is unstable "
                                      "under simple shear stress\n",
@@ -319,8 +342,10 @@ void addRelaxationVerb(CLI::App& app, std::vector<Command>& cmds) {
         const double t0 = now();
         const VecX t = parseSweep(*times, "--times");
         const Loaded l = load(*a);
+        const Rigidity rg = rigidity("relaxation", l, *a);
+        if (!rg.rigid) return kFloppy;
+        const ModulusLimits& lim = rg.limits;
         const RelaxationSpectrum sp = relaxationSpectrum(l.system, *maxDofs);
-        const ModulusLimits lim = modulusLimits(l.system);
         const VecX J = sp.creep(t);
         auto j = systemJson(l, *a);
         j["rates"] = toVector(sp.rates);
@@ -370,6 +395,9 @@ void addCorrelationVerb(CLI::App& app, std::vector<Command>& cmds) {
         const double t0 = now();
         for (double w : *omegas) MARGINAL_CHECK(w >= 0.0, "--omega must be >= 0 (got {})", w);
         const Loaded l = load(*a);
+        const Rigidity rg = rigidity("correlation", l, *a);
+        if (!rg.rigid) return kFloppy;
+        const ModulusLimits& lim = rg.limits;
         NonAffineOptions no;
         no.laneWidth = *lane;
         no.binWidth = *bin;
@@ -380,7 +408,6 @@ void addCorrelationVerb(CLI::App& app, std::vector<Command>& cmds) {
                                               : responseFields(l.system, Eigen::Map<const VecX>(
                                                                              dynamic.data(),
                                                                              static_cast<Index>(dynamic.size())));
-        const ModulusLimits lim = modulusLimits(l.system);
         auto j = systemJson(l, *a);
         j["lane_width"] = *lane;
         j["bin_width"] = *bin;

@@ -98,9 +98,11 @@ ModulusLimits modulusLimits(const DampedSystem<2>& sys) {
     if (!uKeep.empty()) {
         SparseCholesky chol;
         chol.compute(ku.upper);
-        MARGINAL_CHECK(chol.ok() && chol.rcond() > 1e-14,
-                       "the stiffness matrix is singular (floppy modes: the system is not rigid), rcond {:.1e}",
-                       chol.rcond());
+        if (!chol.ok() || !(chol.rcond() > 1e-14)) {
+            L.rigid = false;
+            L.stable = false;
+            return L;
+        }
         const VecX X = chol.solve(ku.column);
         L.G_static = (ku.corner - ku.column.dot(X)) / V;
         for (size_t k = 0; k < uKeep.size(); ++k) L.Q0[uKeep[k]] = -X[static_cast<Index>(k)];

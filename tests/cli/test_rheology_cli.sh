@@ -81,5 +81,19 @@ expect_fail 2 "$bin" rheology "$p64" --damping foo -o "$tmp/bad.json"
 expect_fail 2 "$bin" rheology "$p64" -o "$tmp/bad.json"
 expect_fail 1 "$bin" relaxation "$p64" --damping contact --max-dofs 10
 expect_fail 1 "$bin" correlation "$p64" --damping contact --omega -1
+# a floppy system (square lattice: sheared rows cost nothing) has no linear response: exit 4
+$py - > "$tmp/square.txt" <<'PY'
+print("marginal-network 1\ndimension 2\ncell 4 0 0 4\nnodes 16")
+for j in range(4):
+    for i in range(4): print(f"{i + 0.5} {j + 0.5}")
+print("bonds 32")
+for j in range(4):
+    for i in range(4):
+        print(f"{4 * j + i} {4 * j + (i + 1) % 4} 1 1\n{4 * j + i} {4 * ((j + 1) % 4) + i} 1 1")
+PY
+expect_fail 4 "$bin" rheology "$tmp/square.txt" --damping contact -o "$tmp/bad.json"
+expect_fail 4 "$bin" rheology "$tmp/square.txt" --damping stokes -o "$tmp/bad.json"
+expect_fail 4 "$bin" relaxation "$tmp/square.txt" --damping contact
+expect_fail 4 "$bin" correlation "$tmp/square.txt" --damping stokes
 [ ! -e "$tmp/bad.json" ] || { echo "a failed run wrote its report"; exit 1; }
 echo "rheology CLI errors ok"

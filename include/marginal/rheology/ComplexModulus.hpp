@@ -39,6 +39,10 @@ struct ModulusLimits {
     double eta_inf = 0.0;     ///< lim_{omega->inf} G''/omega [k tau1]
     double eta_affine = 0.0;  ///< B_gamma,gamma / V [k tau1]
     bool stable = true;       ///< G_static > 0
+    /// K on the translations (rattlers removed, one node pinned for contact damping) is
+    /// positive definite. If not, the system is floppy or unstable, G*(omega) is
+    /// undefined and nothing else is computed (every other member keeps its default).
+    bool rigid = true;
     VecX Q0;                  ///< [n] quasistatic motion per unit strain (gamma = 1)
 };
 

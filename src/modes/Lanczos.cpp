@@ -78,6 +78,68 @@ LanczosResult lanczos(const LinearOperator& K, const VecX& start, const LanczosO
     return res;
 }
 
+std::vector<LanczosResult> lanczosLockstep(const BlockOperator& K, const MatX& starts, const LanczosOptions& opt) {
+    const Index n = starts.rows(), nr = starts.cols();
+    MARGINAL_CHECK(opt.steps >= 1, "Lanczos needs at least one step (got {})", opt.steps);
+    MARGINAL_CHECK(nr >= 1, "lockstep Lanczos needs at least one start vector");
+    std::vector<LanczosResult> res(static_cast<size_t>(nr));
+    MatX Qk = starts;  // current Lanczos vector of every run
+    std::vector<double> betaPrev(nr, 0.0), scale(nr, 0.0);
+    std::vector<bool> active(nr, true);
+    std::vector<std::vector<double>> alpha(nr), beta(nr);
+    VecX q;
+    for (Index r = 0; r < nr; ++r) {
+        q = Qk.col(r);
+        if (opt.projectTranslations) project(q, opt.projectTranslations);
+        res[r].startNorm2 = q.squaredNorm();
+        MARGINAL_CHECK(res[r].startNorm2 > 0.0, "Lanczos: start vector {} is zero (after removing translations)", r);
+        Qk.col(r) = q / std::sqrt(res[r].startNorm2);
+    }
+    const Index m = std::min<Index>(opt.steps, n);
+    std::vector<MatX> basis(opt.reorthogonalize ? nr : 0);
+    for (auto& B : basis) B.resize(n, m);
+    MatX Qprev = MatX::Zero(n, nr), W(n, nr);
+    VecX w;
+    for (Index k = 0; k < m; ++k) {
+        K(Qk, W);
+        Index running = 0;
+        for (Index r = 0; r < nr; ++r) {
+            if (!active[r]) continue;
+            if (opt.reorthogonalize) basis[r].col(k) = Qk.col(r);
+            w = W.col(r);
+            const double a = Qk.col(r).dot(w);
+            w.noalias() -= a * Qk.col(r);
+            if (k > 0) w.noalias() -= betaPrev[r] * Qprev.col(r);
+            if (opt.reorthogonalize) {
+                for (int pass = 0; pass < 2; ++pass) {
+                    const VecX h = basis[r].leftCols(k + 1).transpose() * w;
+                    w.noalias() -= basis[r].leftCols(k + 1) * h;
+                }
+            }
+            if (opt.projectTranslations) project(w, opt.projectTranslations);
+            const double b = w.norm();
+            alpha[r].push_back(a);
+            beta[r].push_back(b);
+            scale[r] = std::max(scale[r], std::abs(a));
+            if (b <= opt.breakdownTol * scale[r]) {
+                res[r].breakdown = true;
+                active[r] = false;
+                continue;
+            }
+            Qprev.col(r) = Qk.col(r);
+            Qk.col(r) = w / b;
+            betaPrev[r] = b;
+            ++running;
+        }
+        if (running == 0) break;
+    }
+    for (Index r = 0; r < nr; ++r) {
+        res[r].alpha = Eigen::Map<const VecX>(alpha[r].data(), static_cast<Index>(alpha[r].size()));
+        res[r].beta = Eigen::Map<const VecX>(beta[r].data(), static_cast<Index>(beta[r].size()));
+    }
+    return res;
+}
+
 LanczosResult truncated(const LanczosResult& l, Index steps) {
     if (steps >= l.steps()) return l;
     MARGINAL_CHECK(steps >= 1, "truncated Lanczos run needs at least one step");

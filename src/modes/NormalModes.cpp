@@ -159,6 +159,7 @@ void lanczosRoute(const ModeProblem<D>& p, const ModesOptions& opt, ModesAnalysi
 
     // the same measure on K^+ (low frequencies)
     const LinearOperator Kinv = [&pinv](const VecX& x, VecX& y) { y = pinv.solve(x); };
+    const BlockOperator KinvBlock = [&pinv](const MatX& X, MatX& Y) { Y = pinv.solve(X); };
     if (opt.inverseSteps > 0) {
         t = now();
         LanczosOptions li = lo;
@@ -168,19 +169,28 @@ void lanczosRoute(const ModeProblem<D>& p, const ModesOptions& opt, ModesAnalysi
         a.measureInverseSeconds = now() - t;
     }
 
-    // DOS by stochastic Lanczos quadrature, on K and on K^+ with the same random vectors
+    // DOS by stochastic Lanczos quadrature, on K and on K^+ with the same random vectors.
+    // On K^+ the n_v runs advance in lockstep: one multi-right-hand-side solve per step
+    // reads the Cholesky factor once for all of them (N = 65536: 0.14 s for 10 right-hand
+    // sides against 0.31 s for 10 single solves). On K the runs go one after the other:
+    // a single sparse product with its three vectors stays in cache, and was measured as
+    // fast per vector as a block product (1.7 ms against 2.1-2.4 ms per vector).
     t = now();
+    const double nv = static_cast<double>(opt.slq.vectors);
     const SlqResult slq = stochasticLanczosQuadrature(K, n, D, opt.slq);
     a.dosRuns = slq.runs;
     a.slqMatvecs = slq.matvecs;
-    if (opt.slq.reorthogonalize) a.lanczosBytes = std::max(a.lanczosBytes, 8.0 * n * opt.slq.steps);
+    if (opt.slq.reorthogonalize) a.lanczosBytes = std::max(a.lanczosBytes, 8.0 * n * opt.slq.steps * nv);
     a.dosSeconds = now() - t;
     if (opt.slqInverseSteps > 0) {
         t = now();
         SlqOptions si = opt.slq;
         si.steps = opt.slqInverseSteps;
-        si.reorthogonalize = static_cast<double>(n) * si.steps <= 1e7;
-        const SlqResult slqi = stochasticLanczosQuadrature(Kinv, n, D, si);
+        // full reorthogonalization up to n m = 1e7 per run and 5e7 doubles (400 MB) in all
+        const double basis = static_cast<double>(n) * si.steps;
+        si.reorthogonalize = basis <= 1e7 && basis * nv <= 5e7;
+        if (si.reorthogonalize) a.lanczosBytes = std::max(a.lanczosBytes, 8.0 * basis * nv);
+        const SlqResult slqi = stochasticLanczosQuadrature(KinvBlock, n, D, si);
         a.dosInverseRuns = slqi.runs;
         a.slqSolves = slqi.matvecs;
         a.dosInverseSeconds = now() - t;

@@ -37,31 +37,53 @@ Quadrature toEigenvalueAxis(const Quadrature& q) {
     }
     return out;
 }
-}  // namespace
 
-SlqResult stochasticLanczosQuadrature(const LinearOperator& K, Index n, int dim, const SlqOptions& opt) {
-    const double t0 = now();
+// Random vector v of the SLQ estimate: independent +-1 entries (stream 1000 + v of the seed).
+VecX rademacher(Index n, std::uint64_t seed, Index v) {
+    Rng rng(seed, 1000 + static_cast<std::uint64_t>(v));
+    VecX z(n);
+    for (Index i = 0; i < n; ++i) z[i] = (rng.raw() >> 63) ? 1.0 : -1.0;
+    return z;
+}
+
+SlqResult prepare(Index n, int dim, const SlqOptions& opt, LanczosOptions& lo) {
     MARGINAL_CHECK(opt.vectors >= 1, "SLQ needs at least one random vector (got {})", opt.vectors);
     MARGINAL_CHECK(opt.steps >= 2, "SLQ needs at least two Lanczos steps (got {})", opt.steps);
     SlqResult res;
     res.nModes = n - dim;
     MARGINAL_CHECK(res.nModes > 0, "SLQ: no modes besides the translations");
-    LanczosOptions lo;
     lo.steps = opt.steps;
     lo.reorthogonalize = opt.reorthogonalize;
     lo.projectTranslations = dim;
     res.lambdaMin = std::numeric_limits<double>::infinity();
-    for (Index v = 0; v < opt.vectors; ++v) {
-        Rng rng(opt.seed, 1000 + static_cast<std::uint64_t>(v));
-        VecX z(n);
-        for (Index i = 0; i < n; ++i) z[i] = (rng.raw() >> 63) ? 1.0 : -1.0;
-        LanczosResult l = lanczos(K, z, lo);
-        res.matvecs += l.steps();
-        const Quadrature q = gaussQuadrature(l);
-        res.lambdaMax = std::max(res.lambdaMax, q.nodes.maxCoeff());
-        res.lambdaMin = std::min(res.lambdaMin, q.nodes.minCoeff());
-        res.runs.push_back(std::move(l));
-    }
+    return res;
+}
+
+void record(SlqResult& res, LanczosResult&& l) {
+    res.matvecs += l.steps();
+    const Quadrature q = gaussQuadrature(l);
+    res.lambdaMax = std::max(res.lambdaMax, q.nodes.maxCoeff());
+    res.lambdaMin = std::min(res.lambdaMin, q.nodes.minCoeff());
+    res.runs.push_back(std::move(l));
+}
+}  // namespace
+
+SlqResult stochasticLanczosQuadrature(const LinearOperator& K, Index n, int dim, const SlqOptions& opt) {
+    const double t0 = now();
+    LanczosOptions lo;
+    SlqResult res = prepare(n, dim, opt, lo);
+    for (Index v = 0; v < opt.vectors; ++v) record(res, lanczos(K, rademacher(n, opt.seed, v), lo));
+    res.seconds = now() - t0;
+    return res;
+}
+
+SlqResult stochasticLanczosQuadrature(const BlockOperator& K, Index n, int dim, const SlqOptions& opt) {
+    const double t0 = now();
+    LanczosOptions lo;
+    SlqResult res = prepare(n, dim, opt, lo);
+    MatX Z(n, opt.vectors);
+    for (Index v = 0; v < opt.vectors; ++v) Z.col(v) = rademacher(n, opt.seed, v);
+    for (auto& l : lanczosLockstep(K, Z, lo)) record(res, std::move(l));
     res.seconds = now() - t0;
     return res;
 }

@@ -4,7 +4,8 @@
 //  - shift-invert Lanczos: the lowest modes equal the dense ones to 1e-9 (N = 1024,
 //    sigma = 0 through the pinned factorization and sigma < 0 with projection);
 //  - stochastic Lanczos quadrature: the DOS within its stated error estimate;
-//  - the Lanczos route of analyzeModes: G bracket contains the Schur complement.
+//  - the Lanczos route of analyzeModes: G bracket contains the Schur complement;
+//  - lockstep Lanczos (the SLQ runs advanced together) reproduces the sequential runs.
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -206,4 +207,70 @@ TEST(ModesLanczos, ShiftInvertLowestModesEqualDenseN1024Slow) {
             }
         }
     }
+}
+
+// The lockstep runs are the sequential recurrences: from the same random vectors (block
+// product on K, multi-right-hand-side solves on K^+) the same Jacobi matrices with
+// reorthogonalization, and without it the same first steps and the same Gauss-rule moments
+// (later coefficients amplify rounding once Ritz values converge, in both variants alike).
+// A run that breaks down early stops without stopping the others.
+TEST(ModesLanczos, LockstepRunsEqualSequentialRuns) {
+    const ModeProblem<2> p = buildModeProblem<2>(loadTerms("packing-N128-p1e-3.txt"), true);
+    const PseudoInverse<2> pinv(p);
+    ASSERT_TRUE(pinv.ok());
+    const LinearOperator Kinv = [&pinv](const VecX& x, VecX& y) { y = pinv.solve(x); };
+    const BlockOperator Kb = [&p](const MatX& X, MatX& Y) { Y.noalias() = p.K * X; };
+    const BlockOperator KinvB = [&pinv](const MatX& X, MatX& Y) { Y = pinv.solve(X); };
+    for (bool reorth : {true, false}) {
+        SlqOptions so;
+        so.vectors = 5;
+        so.steps = 40;
+        so.reorthogonalize = reorth;
+        for (int inverse = 0; inverse < 2; ++inverse) {
+            const SlqResult s = stochasticLanczosQuadrature(inverse ? Kinv : opOf(p), p.dofs(), 2, so);
+            const SlqResult b = stochasticLanczosQuadrature(inverse ? KinvB : Kb, p.dofs(), 2, so);
+            ASSERT_EQ(b.runs.size(), 5u);
+            EXPECT_EQ(b.matvecs, s.matvecs);
+            for (size_t r = 0; r < 5; ++r) {
+                const auto& ls = s.runs[r];
+                const auto& lb = b.runs[r];
+                ASSERT_EQ(lb.steps(), ls.steps());
+                EXPECT_NEAR(lb.startNorm2, ls.startNorm2, 1e-12 * ls.startNorm2);
+                const Index k = reorth ? ls.steps() : 6;
+                const double a = ls.alpha.cwiseAbs().maxCoeff();
+                EXPECT_LT((lb.alpha.head(k) - ls.alpha.head(k)).cwiseAbs().maxCoeff(), 1e-10 * a)
+                    << "run " << r << " reorth " << reorth << " inverse " << inverse;
+                EXPECT_LT((lb.beta.head(k) - ls.beta.head(k)).cwiseAbs().maxCoeff(), 1e-10 * a)
+                    << "run " << r << " reorth " << reorth << " inverse " << inverse;
+                const Quadrature qs = gaussQuadrature(ls), qb = gaussQuadrature(lb);
+                for (int j = 0; j < 2 * so.steps; ++j) {
+                    const double ms = (qs.weights.array() * qs.nodes.array().pow(j)).sum();
+                    const double mb = (qb.weights.array() * qb.nodes.array().pow(j)).sum();
+                    EXPECT_NEAR(mb, ms, 1e-10 * std::abs(ms)) << "moment " << j << " inverse " << inverse;
+                }
+            }
+        }
+    }
+    // breakdown: a diagonal operator with a start vector on 2 of its eigenvectors stops
+    // after 2 steps (exact invariant subspace); the other run goes on
+    const Index n = 50;
+    VecX diag(n);
+    for (Index i = 0; i < n; ++i) diag[i] = 1.0 + i;
+    const BlockOperator Dop = [&diag](const MatX& X, MatX& Y) { Y = diag.asDiagonal() * X; };
+    MatX starts = MatX::Zero(n, 2);
+    starts(3, 0) = 1.0;
+    starts(7, 0) = 2.0;
+    starts.col(1).setOnes();
+    LanczosOptions lo;
+    lo.steps = 20;
+    const auto runs = lanczosLockstep(Dop, starts, lo);
+    EXPECT_TRUE(runs[0].breakdown);
+    EXPECT_EQ(runs[0].steps(), 2);
+    EXPECT_FALSE(runs[1].breakdown);
+    EXPECT_EQ(runs[1].steps(), 20);
+    const Quadrature q = gaussQuadrature(runs[0]);
+    EXPECT_NEAR(q.nodes[0], 4.0, 1e-13);
+    EXPECT_NEAR(q.nodes[1], 8.0, 1e-13);
+    EXPECT_NEAR(q.weights[0], 1.0, 1e-13);
+    EXPECT_NEAR(q.weights[1], 4.0, 1e-13);
 }

@@ -26,6 +26,7 @@
 #pragma once
 
 #include <functional>
+#include <vector>
 
 #include "marginal/core/Types.hpp"
 
@@ -50,6 +51,18 @@ struct LanczosResult {
 };
 
 LanczosResult lanczos(const LinearOperator& K, const VecX& start, const LanczosOptions& opt);
+
+/// Y = K X for a block of vectors (the columns of X).
+using BlockOperator = std::function<void(const MatX& X, MatX& Y)>;
+
+/// Independent Lanczos runs from the columns of `starts`, advanced in lockstep: each step
+/// applies K once to the block of all current Lanczos vectors. Every run is the recurrence
+/// of lanczos() on its own column (no coupling between the runs: this is not block
+/// Lanczos); what changes is the cost of K: one sparse product or one multi-right-hand-side
+/// triangular solve per step reads the matrix or the Cholesky factor once for all the runs
+/// instead of once per run. A run that breaks down stops; the others go on.
+/// With reorthogonalization every run keeps its own basis ([n, m] doubles per run).
+std::vector<LanczosResult> lanczosLockstep(const BlockOperator& K, const MatX& starts, const LanczosOptions& opt);
 
 /// The first `steps` steps of a run (the Jacobi matrix of a shorter run from the same start).
 LanczosResult truncated(const LanczosResult& l, Index steps);

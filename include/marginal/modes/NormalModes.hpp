@@ -49,7 +49,7 @@ struct ModesOptions {
     LowestModesOptions lowest;          ///< k lowest modes
     Index measureSteps = 400;           ///< Lanczos steps from K_pg
     Index inverseSteps = 60;            ///< Lanczos steps on K^+ from K_pg (0: none)
-    Index slqInverseSteps = 30;         ///< SLQ steps on K^+ per random vector (0: none)
+    Index slqInverseSteps = 60;         ///< SLQ steps on K^+ per random vector (0: none)
     int measureReorth = -1;             ///< -1 auto (full if n * steps <= 1e7), 0 none, 1 full
     SlqOptions slq;
 };

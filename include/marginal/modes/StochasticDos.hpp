@@ -65,6 +65,11 @@ struct SlqResult {
 /// n: operator size; dim: D (translations to project); nModes: M = n - D.
 SlqResult stochasticLanczosQuadrature(const LinearOperator& K, Index n, int dim, const SlqOptions& opt);
 
+/// The same estimate (same random vectors) with the runs advanced in lockstep
+/// (lanczosLockstep): K is applied to all n_v vectors at once, one sparse product or one
+/// multi-right-hand-side solve per step. Reorthogonalization keeps n_v bases at once.
+SlqResult stochasticLanczosQuadrature(const BlockOperator& K, Index n, int dim, const SlqOptions& opt);
+
 /// A binned estimate with its error budget (all per unit omega).
 struct BinnedEstimate {
     VecX density;

@@ -15,6 +15,7 @@ struct RelaxArgs {
     bool noNewton = false;
     std::string route = "steps";
     long maxIter = 5'000'000;
+    double dtMax = 0.5;
     double pressureTol = 1e-3;
     bool json = false;
     std::string out;
@@ -34,6 +35,10 @@ void addRelaxOptions(CLI::App* sub, RelaxArgs& a) {
         ->capture_default_str()->check(CLI::PositiveNumber);
     sub->add_option("--max-iter", a.maxIter, "FIRE iteration cap; reaching it is an error")
         ->capture_default_str()->check(CLI::PositiveNumber);
+    sub->add_option("--dt-max", a.dtMax,
+                    "FIRE's largest time step [tau = sqrt(m/k)], dt0 = 0.1; the thesis uses 1.0, which is above "
+                    "the stability limit of unit-mass harmonic disks and much slower")
+        ->capture_default_str()->check(CLI::Range(0.1, 10.0));
     sub->add_flag("--json", a.json, "print the report as one JSON object instead of the summary");
     sub->add_option("-o,--output", a.out, "output file (.h5/.hdf5: HDF5 with parameters and results; else text)")
         ->required();
@@ -46,6 +51,7 @@ RelaxOptions relaxOptions(const RelaxArgs& a, const std::string& label) {
     o.fire.maxIterations = a.maxIter;
     o.newton = !a.noNewton;
     o.progress = fireProgress(label);
+    o.fire.dtMaxFactor = a.dtMax / o.fire.dt0;
     return o;
 }
 
@@ -62,6 +68,7 @@ int finish(io::SystemFile& f, const RelaxReport& rep, double seconds, const Rela
     parameters["tol"] = a.tol;
     parameters["fire2"] = a.fire2;
     parameters["newton"] = !a.noNewton;
+    parameters["dt_max"] = a.dtMax;
     f.parameters = parameters;
     f.results = report;
     io::write(a.out, f);

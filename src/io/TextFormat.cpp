@@ -85,8 +85,12 @@ private:
 
 Cell<2> readCell(Lines& in) {
     const auto& t = in.keyword("cell", 4);
+    // parse first: a number that throws inside Eigen's comma initializer would leave it
+    // unfinished (an assertion in debug builds)
+    const double h11 = in.number(t[1], "h11"), h12 = in.number(t[2], "h12");
+    const double h21 = in.number(t[3], "h21"), h22 = in.number(t[4], "h22");
     Mat<2> h;
-    h << in.number(t[1], "h11"), in.number(t[2], "h12"), in.number(t[3], "h21"), in.number(t[4], "h22");
+    h << h11, h12, h21, h22;
     if (!(h.determinant() > 0.0))
         in.fail(fmt::format("cell matrix must have a positive determinant (got {})", h.determinant()),
                 in.lastLine());

@@ -15,26 +15,30 @@ namespace {
 template <int D>
 class FixedCellObjective {
 public:
-    FixedCellObjective(Packing<D>& p, PackingModel<D>& model, double tol)
-        : m_p(p), m_model(model), m_tol(tol) {}
+    // Converged when max |force| < tol, or (switch stages) < relTol * pressure: the typical
+    // contact force of a packing at pressure p is of order p d (2D), so a relative switch
+    // means the same stage of settling at every pressure.
+    FixedCellObjective(Packing<D>& p, PackingModel<D>& model, double tol, double relTol = 0.0)
+        : m_p(p), m_model(model), m_tol(tol), m_relTol(relTol) {}
     double evaluate(const VecX& x, VecX& g) {
         m_p.positions = Eigen::Map<const Points<D>>(x.data(), D, m_p.size());
         m_state = m_model.compute(m_p, &m_forces);
         g = -Eigen::Map<const VecX>(m_forces.data(), x.size());
         return m_state.energy;
     }
-    bool converged(const VecX&, const VecX& g) const { return g.size() == 0 || g.cwiseAbs().maxCoeff() < m_tol; }
+    double tolerance() const { return std::max(m_tol, m_relTol * std::max(0.0, m_state.pressure())); }
+    bool converged(const VecX&, const VecX& g) const { return g.size() == 0 || g.cwiseAbs().maxCoeff() < tolerance(); }
     void rebase(VecX&) {}
     std::string describe(const VecX&, const VecX& g) const {
         return fmt::format("max |force| = {:.3e} (tolerance {:.1e}), energy = {:.6e}",
-                           g.cwiseAbs().maxCoeff(), m_tol, m_state.energy);
+                           g.cwiseAbs().maxCoeff(), tolerance(), m_state.energy);
     }
     const PackingState<D>& state() const { return m_state; }
 
 private:
     Packing<D>& m_p;
     PackingModel<D>& m_model;
-    double m_tol;
+    double m_tol, m_relTol;
     Points<D> m_forces;
     PackingState<D> m_state;
 };
@@ -143,10 +147,17 @@ namespace {
 // backbone keeps its exact Hessian, so convergence there is quadratic.
 constexpr double kRattlerShift = 1e-4;  // [k]
 
+//
+// volumeOnly: the cell keeps its shape and only eps_p is free (the Steps route's finish:
+// the exact target pressure at fixed cell shape; the shear stress is not controlled).
 template <int D>
-int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps, const PressureOptions* po) {
+int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps, const PressureOptions* po,
+                bool volumeOnly = false) {
     StrainColumns<D> strains;
-    if (po) {
+    if (po && volumeOnly) {
+        strains.generators = {Mat<D>::Identity()};
+        strains.names = {"eps_p"};
+    } else if (po) {
         Mat<D> Mq = Mat<D>::Zero();
         Mq(0, 0) = 1.0;
         Mq(1, 1) = -1.0;
@@ -161,14 +172,16 @@ int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps,
         if (po) {
             const double q = 0.5 * (st.stress(0, 0) - st.stress(1, 1));
             const double ptol = 0.1 * po->relTol * po->target;
-            r = std::max({r, std::abs(st.pressure() - po->target) / ptol, std::abs(q - po->shearTarget) / ptol});
+            r = std::max(r, std::abs(st.pressure() - po->target) / ptol);
+            if (!volumeOnly) r = std::max(r, std::abs(q - po->shearTarget) / ptol);
         }
         return r;
     };
     Points<D> f;
     PackingState<D> st = model.compute(p, &f);
     double res = residual(f, st);
-    int steps = 0;
+    int steps = 0, damped = 0;
+    constexpr int kMaxDampedSteps = 6;
     SparseCholesky chol;
     for (; steps < maxSteps && res >= 1.0; ++steps) {
         const auto terms = termsOf(p, model);
@@ -189,12 +202,15 @@ int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps,
             const double V = p.cell.volume();
             const Mat<D>& s = st.stress;
             MatX Hee = blk.Kee;
-            Hee(0, 1) += V * (s(0, 0) - s(1, 1)) - 2.0 * D * po->shearTarget * V;
-            Hee(1, 0) = Hee(0, 1);
-            Hee(1, 1) += 2.0 * V * s(1, 1) + 2.0 * po->shearTarget * V;
+            // F = (1 + eps_p) 1 is linear in eps_p: only the work term p_t V adds curvature
             Hee(0, 0) += D * (D - 1) * po->target * V;
             rhs[n] = -D * V * (po->target - st.pressure());
-            rhs[n + 1] = -2.0 * V * (0.5 * (s(0, 0) - s(1, 1)) - po->shearTarget);
+            if (!volumeOnly) {
+                Hee(0, 1) += V * (s(0, 0) - s(1, 1)) - 2.0 * D * po->shearTarget * V;
+                Hee(1, 0) = Hee(0, 1);
+                Hee(1, 1) += 2.0 * V * s(1, 1) + 2.0 * po->shearTarget * V;
+                rhs[n + 1] = -2.0 * V * (0.5 * (s(0, 0) - s(1, 1)) - po->shearTarget);
+            }
             std::vector<Eigen::Triplet<double, int>> tr;
             tr.reserve(K.nonZeros() + nc * n + 3);
             for (int c = 0; c < K.outerSize(); ++c)
@@ -243,7 +259,7 @@ int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps,
             p.cell = c0;
             double work = 0.0;
             if (po) {
-                const double ep = step * dx[n], eq = step * dx[n + 1];
+                const double ep = step * dx[n], eq = volumeOnly ? 0.0 : step * dx[n + 1];
                 Mat<D> F = Mat<D>::Identity() * (1.0 + ep);
                 F(0, 0) *= (1.0 + eq);
                 F(1, 1) /= (1.0 + eq);
@@ -268,6 +284,16 @@ int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps,
             p.cell = c0;
             break;
         }
+        // Near a minimum with a settled contact network the full step is accepted and the
+        // residual falls quadratically; a run of damped steps means contacts are still
+        // changing, which FIRE handles more cheaply than repeated factorizations.
+        damped = step < 1.0 ? damped + 1 : 0;
+        if (std::getenv("MARGINAL_DEBUG_NEWTON")) fmt::print(stderr, "  newton step {} t {} residual {:.3e}\n", steps, step, res);
+        if (damped >= kMaxDampedSteps) {
+            if (std::getenv("MARGINAL_DEBUG_NEWTON")) fmt::print(stderr, "newton: {} damped steps in a row at step {}\n", damped, steps);
+            ++steps;
+            break;
+        }
     }
     return steps;
 }
@@ -285,25 +311,37 @@ RelaxReport relaxFixedCell(Packing<D>& p, const RelaxOptions& opt) {
     RelaxReport rep;
     PackingModel<D> model(opt.skin);
     std::string stages = "fire";
-    // Stages: FIRE down to a switch tolerance, then Newton; if Newton cannot finish
-    // (contacts still changing), FIRE goes 100x further down and Newton tries again.
+    // Stages: FIRE down to a switch tolerance relative to the pressure (max |force| <
+    // newtonSwitch p), then Newton; if Newton cannot finish (contacts still changing),
+    // FIRE goes 100x further down and Newton tries again; the last stage is FIRE to the
+    // absolute tolerance. A switch below the tolerance is the last stage itself.
     std::vector<double> switches;
     if (opt.newton)
-        for (double sw = opt.newtonSwitch; sw > opt.forceTol; sw *= 1e-2) switches.push_back(sw);
-    switches.push_back(opt.forceTol);
-    for (double tol : switches) {
-        FixedCellObjective<D> obj(p, model, tol);
+        for (double sw = opt.newtonSwitch; sw >= 1e-8; sw *= 1e-2) switches.push_back(sw);
+    switches.push_back(0.0);
+    for (double rel : switches) {
+        FixedCellObjective<D> obj(p, model, opt.forceTol, rel);
         VecX x = flat<D>(p.positions);
         const auto fr = fire(obj, x, opt.fire, {}, opt.progress);
         p.positions = Eigen::Map<const Points<D>>(x.data(), D, p.size());
         rep.iterations += fr.iterations;
-        if (tol <= opt.forceTol || !opt.newton) break;
+        if (std::getenv("MARGINAL_DEBUG_NEWTON"))
+            fmt::print(stderr, "relax: FIRE stage {:.0e} p: {} iterations, max |force| {:.3e}, pressure {:.4e}\n", rel,
+                       fr.iterations, fr.maxGradient, obj.state().pressure());
+        if (rel == 0.0 || !opt.newton || fr.maxGradient < opt.forceTol) break;
+        // Newton either finishes or leaves no trace: FIRE goes on from where it stopped, so
+        // that a failed attempt cannot carry the packing into another basin.
+        const Points<D> before = p.positions;
         const int ns = newtonPolish(p, model, opt.forceTol, opt.newtonMaxSteps);
+        if (std::getenv("MARGINAL_DEBUG_NEWTON")) fmt::print(stderr, "relax: {} Newton steps\n", ns);
         rep.newtonSteps += ns;
-        if (ns > 0 && stages.find("newton") == std::string::npos) stages += "+newton";
         Points<D> f;
         model.compute(p, &f);
-        if (f.cwiseAbs().maxCoeff() < opt.forceTol) break;
+        if (f.cwiseAbs().maxCoeff() < opt.forceTol) {
+            if (ns > 0) stages += "+newton";
+            break;
+        }
+        p.positions = before;
     }
     fillReport(rep, p, model);
     rep.stages = stages;
@@ -332,7 +370,7 @@ RelaxReport relaxToPressure(Packing<D>& p, const PressureOptions& po, const Rela
         // Newton on positions and cell strains together; tighter FIRE if Newton fails.
         std::vector<double> switches;
         if (opt.newton)
-            for (double sw = opt.newtonSwitch; sw > opt.forceTol; sw *= 1e-2) switches.push_back(sw);
+            for (double sw = opt.newtonSwitch * po.target; sw > opt.forceTol; sw *= 1e-2) switches.push_back(sw);
         switches.push_back(opt.forceTol);
         for (double tol : switches) {
             const bool last = tol <= opt.forceTol || !opt.newton;
@@ -365,8 +403,11 @@ RelaxReport relaxToPressure(Packing<D>& p, const PressureOptions& po, const Rela
     }
 
     // Route Steps: secant on p(phi) with bracketing; each step an affine volume change
-    // followed by fixed-cell re-minimization.
+    // followed by fixed-cell re-minimization. Once the pressure is within kNewtonWindow of
+    // the target, Newton on the positions and eps_p (cell shape fixed) lands on it exactly;
+    // if the contact network still changes there, the volume steps go on.
     MARGINAL_CHECK(po.shearTarget == 0.0, "a shear-stress target needs the cell route (--route cell)");
+    constexpr double kNewtonWindow = 0.3;
     // A fixed-cell minimization that fails says which pressure target it was working for.
     auto relaxAt = [&](double phiNow) {
         try {
@@ -375,32 +416,62 @@ RelaxReport relaxToPressure(Packing<D>& p, const PressureOptions& po, const Rela
             throw ConvergenceError(fmt::format("while reaching pressure {:.6e} at phi {:.6f}: {}", po.target, phiNow, e.what()));
         }
     };
+    PackingModel<D> model(opt.skin);
     auto r0 = relaxAt(p.packingFraction());
     rep.iterations += r0.iterations;
     rep.newtonSteps += r0.newtonSteps;
     double phi = p.packingFraction(), pr = r0.pressure;
     double loPhi = -1, loP = 0, hiPhi = -1, hiP = 0;
+    double prevPhi = -1, prevP = 0;
+    int side = 0;  // Illinois: which bracket end was kept last time
+    bool landed = false;
     for (int step = 0;; ++step) {
         if (std::abs(pr - po.target) <= po.relTol * po.target) break;
+        if (opt.newton && pr > 0.0 && std::abs(pr - po.target) <= kNewtonWindow * po.target) {
+            const Points<D> x0 = p.positions;
+            const Cell<D> c0 = p.cell;
+            rep.newtonSteps += newtonSteps(p, model, opt.forceTol, opt.newtonMaxSteps, &po, true);
+            Points<D> f;
+            const auto st = model.compute(p, &f);
+            if (f.cwiseAbs().maxCoeff() < opt.forceTol &&
+                std::abs(st.pressure() - po.target) <= po.relTol * po.target) {
+                landed = true;
+                phi = p.packingFraction();
+                break;
+            }
+            p.positions = x0;  // keep the last minimum; go on with volume steps
+            p.cell = c0;
+        }
         if (step >= po.maxSteps)
             throw ConvergenceError(fmt::format(
                 "volume steps did not reach the target pressure in {} steps: pressure {:.6e} (target {:.6e}) at phi {:.6f}",
                 po.maxSteps, pr, po.target, phi));
-        if (pr < po.target) { loPhi = phi; loP = pr; } else { hiPhi = phi; hiP = pr; }
+        if (pr < po.target) {
+            if (side == -1) hiP = po.target + 0.5 * (hiP - po.target);  // Illinois: halve the stale end
+            loPhi = phi; loP = pr; side = -1;
+        } else {
+            if (side == 1 && loPhi > 0) loP = po.target - 0.5 * (po.target - loP);
+            hiPhi = phi; hiP = pr; side = 1;
+        }
         double next;
         if (loPhi > 0 && hiPhi > 0) {
-            // secant inside the bracket (regula falsi), kept away from the ends
+            // secant inside the bracket (Illinois regula falsi), kept away from the ends
             next = loPhi + (po.target - loP) * (hiPhi - loPhi) / (hiP - loP);
             const double w = hiPhi - loPhi;
-            next = std::clamp(next, loPhi + 0.05 * w, hiPhi - 0.05 * w);
-        } else if (pr > 0.0) {
-            // p ~ c (phi - phi_J): estimate the slope from the mixture (c ~ 0.5) and step
-            const double slope = 0.5;
-            next = phi + (po.target - pr) / slope;
-            next = std::clamp(next, phi * 0.98, phi * 1.02);
+            next = std::clamp(next, loPhi + 0.02 * w, hiPhi - 0.02 * w);
         } else {
-            next = phi * 1.005;  // unjammed: compress gently
+            // p ~ c (phi - phi_J): the slope from the last two jammed states, else the
+            // mixture's c ~ 0.5; an unjammed state is compressed gently
+            double slope = 0.5;
+            if (prevPhi > 0 && prevP > 0 && pr > 0 && prevPhi != phi) {
+                const double sec = (pr - prevP) / (phi - prevPhi);
+                if (sec > 0.05 && sec < 50.0) slope = sec;
+            }
+            next = pr > 0.0 ? phi + (po.target - pr) / slope : phi * 1.005;
+            next = std::clamp(next, phi * 0.98, phi * 1.02);
         }
+        prevPhi = phi;
+        prevP = pr;
         p.setPackingFraction(next);
         phi = next;
         auto r = relaxAt(phi);
@@ -409,9 +480,8 @@ RelaxReport relaxToPressure(Packing<D>& p, const PressureOptions& po, const Rela
         pr = r.pressure;
         ++rep.volumeSteps;
     }
-    PackingModel<D> model(opt.skin);
     fillReport(rep, p, model);
-    rep.stages = "fire+volume-steps";
+    rep.stages = landed ? "fire+volume-steps+newton" : "fire+volume-steps";
     return rep;
 }
 

@@ -21,9 +21,12 @@ namespace marginal {
 
 struct RelaxOptions {
     double forceTol = 1e-10;        ///< stop when max |force component| < forceTol
-    FireParams fire;                ///< FIRE parameters (thesis defaults)
+    /// FIRE parameters: the thesis's, except dt_max = 5 dt0 = 0.5 tau instead of 10 dt0
+    /// (above the leapfrog stability limit 2 / omega_max ~ 0.6 of unit-mass harmonic disks
+    /// FIRE keeps resetting; measured 27x fewer iterations, docs/theory-minimization.md).
+    FireParams fire{.dtMaxFactor = 5.0};
     bool newton = true;             ///< finish with Newton steps
-    double newtonSwitch = 1e-5;     ///< first switch to Newton below this max |force| (then 100x lower)
+    double newtonSwitch = 1e-2;     ///< first switch to Newton at max |force| < newtonSwitch * p (then 100x lower)
     int newtonMaxSteps = 30;
     double skin = 0.3;              ///< Verlet skin
     FireProgress progress;          ///< called every 1000 FIRE iterations

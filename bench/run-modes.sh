@@ -137,12 +137,16 @@ lo, hi = s["from_modes_bounds"]
 print(f"  D Lambda^2 by Lanczos ({lz['measure_steps']} steps, reorth {lz['reorthogonalized']}): "
       f"{t['dlambda2_lanczos']:.1f} s; G bracket [{lo:.6g}, {hi:.6g}] vs direct {s['direct']:.6g} "
       f"(rel. width {(hi - lo) / s['direct']:.1e})")
-for key, label, secs in [("dlambda2", "D Lambda^2", t["dlambda2_lanczos"]), ("dos", "DOS (SLQ)", t["dos_slq"])]:
+for key, label, onK, onInv in [("dlambda2", "D Lambda^2", "dlambda2_lanczos", "dlambda2_lanczos_inverse"),
+                               ("dos", "DOS (SLQ)", "dos_slq", "dos_slq_inverse")]:
     d = r[key]
     rho, err, ok = np.array(d["density"]), np.array(d["error"]), np.array(d["resolved"])
     sel = ok & (rho > 0)
     relerr = err[sel] / rho[sel]
-    print(f"  {label}: {secs:.1f} s; resolution d omega = {d['resolution']:.3g}; {sel.sum()} of {len(rho)} bins "
-          f"resolved and non-empty, relative error median {np.median(relerr):.2g}, max {relerr.max():.2g}")
+    e = np.array(d["edges"])
+    print(f"  {label}: {t[onK] + t[onInv]:.1f} s (K {t[onK]:.1f} s + K^+ {t[onInv]:.1f} s); resolution of the K rule "
+          f"d omega = {d['resolution']:.3g}; {sel.sum()} of {len(rho)} bins resolved and non-empty, relative error "
+          f"median {np.median(relerr):.2g}, max {relerr.max():.2g}; bins with relative error <= 0.25: "
+          f"{(relerr <= 0.25).sum()} (omega {e[:-1][sel][relerr <= 0.25].min():.3g} .. {e[1:][sel][relerr <= 0.25].max():.3g})")
 print(f"  direct Schur complement (CHOLMOD): {t['direct']:.1f} s")
 EOF

@@ -504,7 +504,7 @@ void addModes(CLI::App& app, std::vector<Command>& cmds) {
                   "default IN with its extension replaced by .modes.h5");
     sub->add_option("-o,--output", a->out,
                     "output file: .h5/.hdf5 = HDF5 datasets (omega, lambda_shear, ..., vectors, nodes, report_json), "
-                    "else the JSON report (with vectors and nodes)");
+                    "else the JSON report (with vectors and nodes); default: none (with --vectors: IN.modes.h5)");
     sub->add_option("--method", a->method, "auto | dense | lanczos (auto: dense up to --dense-max DOFs)")
         ->capture_default_str()->check(CLI::IsMember({"auto", "dense", "lanczos"}));
     sub->add_option("--dense-max", a->denseMax, "auto: largest number of DOFs (2 N_active) for the dense path")
@@ -533,8 +533,9 @@ void addModes(CLI::App& app, std::vector<Command>& cmds) {
                     "lanczos: SLQ steps on K^+ per random vector (low-frequency DOS; 0 = off)")
         ->capture_default_str()->check(CLI::NonNegativeNumber);
     sub->add_option("--reorth", a->reorth,
-                    "lanczos: reorthogonalization of the Lanczos bases: auto (full for the D Lambda^2 run when "
-                    "n * steps <= 1e7, none for SLQ) | full | none")
+                    "lanczos: reorthogonalization of the Lanczos bases: auto (the D Lambda^2 runs on K and K^+: "
+                    "full when n * steps <= 1e7; SLQ on K: none; SLQ on K^+: full when n * steps <= 1e7 and "
+                    "n * steps * vectors <= 5e7 doubles) | full (all runs) | none (no run)")
         ->capture_default_str()->check(CLI::IsMember({"auto", "full", "none"}));
     sub->add_option("--slq-vectors", a->slqVectors, "lanczos: random vectors of the stochastic Lanczos DOS")
         ->capture_default_str()->check(CLI::PositiveNumber);

@@ -164,8 +164,10 @@ void lanczosRoute(const ModeProblem<D>& p, const ModesOptions& opt, ModesAnalysi
         t = now();
         LanczosOptions li = lo;
         li.steps = opt.inverseSteps;
-        li.reorthogonalize = static_cast<double>(n) * opt.inverseSteps <= 1e7;
+        li.reorthogonalize = opt.measureReorth < 0 ? static_cast<double>(n) * opt.inverseSteps <= 1e7
+                                                   : opt.measureReorth == 1;
         a.dlambda2InverseRun = lanczos(Kinv, p.coupling(ModeProblem<D>::kSimpleShear), li);
+        if (li.reorthogonalize) a.lanczosBytes = std::max(a.lanczosBytes, 8.0 * n * opt.inverseSteps);
         a.measureInverseSeconds = now() - t;
     }
 
@@ -188,7 +190,7 @@ void lanczosRoute(const ModeProblem<D>& p, const ModesOptions& opt, ModesAnalysi
         si.steps = opt.slqInverseSteps;
         // full reorthogonalization up to n m = 1e7 per run and 5e7 doubles (400 MB) in all
         const double basis = static_cast<double>(n) * si.steps;
-        si.reorthogonalize = basis <= 1e7 && basis * nv <= 5e7;
+        si.reorthogonalize = opt.measureReorth < 0 ? basis <= 1e7 && basis * nv <= 5e7 : opt.measureReorth == 1;
         if (si.reorthogonalize) a.lanczosBytes = std::max(a.lanczosBytes, 8.0 * basis * nv);
         const SlqResult slqi = stochasticLanczosQuadrature(KinvBlock, n, D, si);
         a.dosInverseRuns = slqi.runs;

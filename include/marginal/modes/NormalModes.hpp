@@ -50,7 +50,8 @@ struct ModesOptions {
     Index measureSteps = 400;           ///< Lanczos steps from K_pg
     Index inverseSteps = 60;            ///< Lanczos steps on K^+ from K_pg (0: none)
     Index slqInverseSteps = 60;         ///< SLQ steps on K^+ per random vector (0: none)
-    int measureReorth = -1;             ///< -1 auto (full if n * steps <= 1e7), 0 none, 1 full
+    int measureReorth = -1;             ///< runs from K_pg and SLQ runs on K^+: -1 auto (full if n * steps
+                                        ///< <= 1e7, and n * steps * vectors <= 5e7 for SLQ), 0 none, 1 full
     SlqOptions slq;
 };
 

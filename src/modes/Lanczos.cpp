@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <Eigen/Eigenvalues>
+#include <lapacke.h>
 
 #include "marginal/core/Check.hpp"
 #include "marginal/modes/ModeProblem.hpp"
@@ -19,6 +20,10 @@ void project(VecX& x, int d) {
 }
 
 // Eigen-decomposition of the symmetric tridiagonal matrix (diag, off).
+// Eigen's implicit QR has a fixed iteration budget, which a Jacobi matrix from Lanczos
+// without reorthogonalization can exhaust: its Ritz values come in tight clusters (the
+// spurious copies of converged eigenvalues). LAPACK's dstedc (divide and conquer, with
+// deflation of such clusters) then takes over.
 Quadrature tridiagonalQuadrature(const VecX& diag, const VecX& off, double mass) {
     Quadrature q;
     const Index m = diag.size();
@@ -26,9 +31,19 @@ Quadrature tridiagonalQuadrature(const VecX& diag, const VecX& off, double mass)
     Eigen::SelfAdjointEigenSolver<MatX> es;
     VecX sub = off.head(m - 1);
     es.computeFromTridiagonal(diag, sub, Eigen::ComputeEigenvectors);
-    MARGINAL_CHECK(es.info() == Eigen::Success, "Gauss quadrature: eigenvalues of the Jacobi matrix did not converge");
-    q.nodes = es.eigenvalues();
-    q.weights = mass * es.eigenvectors().row(0).transpose().cwiseAbs2();
+    if (es.info() == Eigen::Success) {
+        q.nodes = es.eigenvalues();
+        q.weights = mass * es.eigenvectors().row(0).transpose().cwiseAbs2();
+        return q;
+    }
+    VecX d = diag, e = sub;
+    MatX Z(m, m);
+    const lapack_int info = LAPACKE_dstevd(LAPACK_COL_MAJOR, 'V', static_cast<lapack_int>(m), d.data(), e.data(),
+                                           Z.data(), static_cast<lapack_int>(m));
+    MARGINAL_CHECK(info == 0, "Gauss quadrature: eigenvalues of the {} x {} Jacobi matrix did not converge (Eigen QR "
+                              "and LAPACK dstevd, info {})", m, m, info);
+    q.nodes = d;
+    q.weights = mass * Z.row(0).transpose().cwiseAbs2();
     return q;
 }
 }  // namespace

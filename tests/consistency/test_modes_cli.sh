@@ -15,6 +15,7 @@ trap 'rm -rf "$tmp"' EXIT
 "$bin" modes "$ref/pd-network-N128.txt" --json --gruneisen-check 1e-6 > "$tmp/net.json"
 "$bin" modes "$ref/packing-N128-p1e-3.txt" --json --method lanczos --k 8 --lanczos-steps 80 \
   --slq-vectors 4 --slq-steps 60 > "$tmp/lz.json"
+"$bin" modes "$ref/packing-N128-p1e-3.txt" --json --method lanczos --k 4 --reorth none > "$tmp/lzn.json"
 "$bin" modes "$ref/packing-N64-p1e-2.txt" --vectors -o "$tmp/m.h5" > /dev/null
 "$bin" modes "$ref/packing-N64-p1e-2.txt" --vectors -o "$tmp/m.json" > /dev/null
 "$bin" modes "$ref/packing-N64-p1e-2.txt" "$ref/packing-N128-p1e-3.txt" --average --json \
@@ -67,6 +68,11 @@ assert lo <= lz["G_direct"] * (1 + 1e-10) and hi >= lz["G_direct"] * (1 - 1e-10)
 dense = json.load(open(f"{ref}/packing-N128-p1e-3.modes.json"))
 assert np.allclose(lz["omega"], dense["omega"][:8], rtol=1e-9, atol=0)
 assert "error" in lz["dos"] and "resolution" in lz["dos"]
+# without reorthogonalization (clustered Ritz values; the LAPACK fallback of the Gauss rule)
+lzn = load("lzn.json")
+lo, hi = lzn["sum_rules"]["simple_shear"]["from_modes_bounds"]
+assert lo <= lzn["G_direct"] * (1 + 1e-10) and hi >= lzn["G_direct"] * (1 - 1e-10), (lo, hi, lzn["G_direct"])
+assert abs(sum(np.array(lzn["dos"]["density"]) * np.diff(lzn["dos"]["edges"])) - 1) < 0.05
 # the D Lambda^2 Gauss rule (m steps) reproduces the first 2m moments of the reference measure
 q = lz["dlambda2_quadrature"]; m = q["steps"]
 lam, wt = np.array(q["lambda"]), np.array(q["weights"])

@@ -25,6 +25,8 @@ with G0 ~ p^mu, tau* ~ p^-lambda, and eta0 = G0 tau*):
     lowest pressure a width of at least 1.5 decades that grows as p decreases; for beta = 0
     (no damping of sliding) at most 0.5 decade at every pressure: the quasistatic regime
     (G' flat, G'' linear) runs straight into the affine one (thesis 6.3.2).
+Packings with G_static <= 0 (stable at fixed cell, unstable under a fixed shear stress;
+it happens in small systems near jamming) are left out and listed.
 Usage: /usr/bin/python3 fit_rheology.py RESULTS.jsonl
 """
 import json
@@ -82,8 +84,14 @@ def sqrt_window(w, Gp, Gpp, lo=0.25, hi=0.75, wmax=0.1):
 
 
 by = defaultdict(list)  # (beta, p) -> reports
+dropped = defaultdict(list)
 for r in records:
-    by[(float(r["beta"]), float(r["p_target"]))].append(r)
+    # G_static <= 0: stable at fixed cell but not under a fixed shear stress (no plateau)
+    key = (float(r["beta"]), float(r["p_target"]))
+    (by if r["G_static"] > 0 else dropped)[key].append(r)
+for (b, p), rs in sorted(dropped.items()):
+    print(f"left out (G_static <= 0): beta = {b:g}, p = {p:.3g}, seeds {[r['seed'] for r in rs]}, "
+          f"G_static {[float('%.3g' % r['G_static']) for r in rs]}")
 betas = sorted({b for b, _ in by}, reverse=True)
 print(f"{len(records)} reports; N = {sorted({r['n'] for r in records})}; betas {betas}")
 

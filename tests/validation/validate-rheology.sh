@@ -13,7 +13,11 @@
 #     lowest pressure, widening as p decreases;
 #   - beta = 0: no such regime (<= 0.5 decade at every pressure);
 #   - every sweep: error estimate and direct check <= 1e-8.
-# It prints the fitted numbers and PASS/FAIL lines; the exit status is non-zero on FAIL.
+# Packings with G_static <= 0 (stable at fixed cell but not under a fixed shear stress,
+# which happens in small systems near jamming) have no quasistatic plateau; they are
+# left out of the fits and counted.
+# It prints the fitted numbers and PASS/FAIL lines (also to <work>/fit-N<N>.txt); the exit
+# status is non-zero on FAIL.
 #
 # Packings are cached in out/validate/rheology/packing-N<N>-p<P>-s<S>.h5 (git-ignored):
 # the highest pressure is made by `marginal pack --pressure`, each lower one by
@@ -46,17 +50,23 @@ for s in $seeds; do
       t0=$SECONDS
       if [ -z "$prev" ]; then
         "$bin" pack --n "$n" --pressure "$p" --seed "$s" -o "$pk.tmp.h5" --json >/dev/null
+        how="packed"
       else
         "$bin" relax "$prev" --pressure "$p" -o "$pk.tmp.h5" --json >/dev/null
+        how="relaxed from $prev"
       fi
       mv "$pk.tmp.h5" "$pk"
-      echo "  made $pk ($((SECONDS - t0)) s, ${prev:+relaxed from $prev}${prev:-packed})"
+      echo "  made $pk ($((SECONDS - t0)) s, $how)"
     fi
     prev=$pk
     for b in 1 0; do
       rj=$work/rheo-N$n-p$p-s$s-b$b.json
       if [ ! -s "$rj" ] || [ "${RHEO_FORCE:-0}" = 1 ]; then
-        "$bin" rheology "$pk" --damping contact --beta "$b" --omega 1e-8:1e2:201 --json -o "$rj.tmp" >/dev/null
+        # a packing with G_static < 0 (stable at fixed cell, unstable at fixed shear stress)
+        # still gives a report (direct method); fit_rheology.py leaves it out and says so
+        "$bin" rheology "$pk" --damping contact --beta "$b" --omega 1e-8:1e2:201 --json -o "$rj.tmp" \
+          >/dev/null 2>"$rj.err" || { cat "$rj.err" >&2; exit 1; }
+        rm -f "$rj.err"
         mv "$rj.tmp" "$rj"
       fi
       "$py" -c 'import json,sys; r=json.load(open(sys.argv[1])); r["p_target"]=float(sys.argv[2]); r["seed"]=int(sys.argv[3]); print(json.dumps(r))' \
@@ -66,4 +76,4 @@ for s in $seeds; do
 done
 mv "$results.tmp" "$results"
 echo "validate-rheology: packings and sweeps ready ($((SECONDS - t_start)) s); results in $results"
-"$py" "$here/fit_rheology.py" "$results"
+"$py" "$here/fit_rheology.py" "$results" | tee "$work/fit-N$n.txt"

@@ -20,9 +20,10 @@ test: build
 	@cd $(BUILD) && ctest --output-on-failure --no-tests=error -j $(JOBS) -L fast
 	@$(MAKE) --no-print-directory test-asan
 
-# Unit and consistency tests under AddressSanitizer + UndefinedBehaviorSanitizer.
+# Unit and consistency tests under AddressSanitizer + UndefinedBehaviorSanitizer (debug
+# assertions on, -O1: Eigen at -O0 made the suite take 15 minutes).
 test-asan: deps
-	@cmake -S . -B $(BUILD)-asan -DCMAKE_BUILD_TYPE=Debug -DMARGINAL_SANITIZE=ON -DMARGINAL_BENCH=OFF >/dev/null
+	@cmake -S . -B $(BUILD)-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g" -DMARGINAL_SANITIZE=ON -DMARGINAL_BENCH=OFF >/dev/null
 	@cmake --build $(BUILD)-asan -j $(JOBS) --target marginal_tests
 	@cd $(BUILD)-asan && ctest --output-on-failure --no-tests=error -j $(JOBS) -L fast -E Slow
 

@@ -188,8 +188,9 @@ def main():
                 "n_rattlers": chk["n_rattlers"], "stages": j.get("stages", "")}
 
     # 3b. LAMMPS, 4. its final state judged by marginal
-    flavours = {"classic": {"hsb": "no", "idelay": "no", "tmin": 0.0, "vdfmax": 0, "delay": 6},
-                "fire2": {"hsb": "yes", "idelay": "yes", "tmin": 0.02, "vdfmax": 2000, "delay": 5}}
+    # tmax = dt_max / dt0: marginal's dt_max = 0.5 (docs/theory-minimization.md), dt0 = 0.1
+    flavours = {"classic": {"hsb": "no", "idelay": "no", "tmin": 0.0, "vdfmax": 0, "delay": 6, "tmax": 5.0},
+                "fire2": {"hsb": "yes", "idelay": "yes", "tmin": 0.02, "vdfmax": 2000, "delay": 5, "tmax": 5.0}}
     for flavour in filter(None, a.lammps_fire.split(",")):
         for pair in filter(None, a.lammps_pairs.split(",")):
             tag = pair if flavour == "classic" else f"{pair}-{flavour}"

@@ -13,14 +13,14 @@
 # Exit status non-zero on FAIL.
 # Usage: validate-packing.sh [path/to/marginal]
 # Environment: N (1024), SEEDS ("1 2 ... 10"), JOBS (2 parallel seeds, one thread each),
-#              OUT (directory for packings and reports; default out/validate-packing).
+#              OUT (directory for packings and reports; default out/validate/packing).
 set -euo pipefail
 bin=$(realpath "${1:-build/bin/marginal}")
 here=$(cd "$(dirname "$0")" && pwd)
 N=${N:-1024}
 SEEDS=${SEEDS:-"1 2 3 4 5 6 7 8 9 10"}
 JOBS=${JOBS:-2}
-OUT=${OUT:-out/validate-packing}
+OUT=${OUT:-out/validate/packing}
 LADDER="1e-2 3e-3 1e-3 3e-4 1e-4 3e-5 1e-5"
 mkdir -p "$OUT"
 OUT=$(realpath "$OUT")

@@ -11,16 +11,24 @@
 #
 # The packing: $BENCH_RHEO_PACKING if set, else bench/results/rheology/p32768.h5 if it
 # exists (BENCH_MAKE_P32768=1 makes it with `marginal pack --n 32768 --pressure 1e-4`:
-# far too slow on a loaded 2-core machine today), else a documented stand-in: a 4 x 8
-# tiling of an N = 1024 packing at p = 1e-4 (out/validate/rheology/, made if missing),
-# every particle displaced by up to 1e-5 d and re-minimized at fixed cell with
-# `marginal relax` (an exact tiling is unstable near jamming: the tile is stable only
-# against perturbations with its own period), so it is a genuine, stable N = 32768
-# packing near p = 1e-4 (its pressure is printed).
-# A full Eigen SparseLU sweep would take far too long: it is timed on BENCH_LU_COUNT (4)
-# frequencies spread over the sweep and extrapolated linearly to all 100 (each frequency
-# is one numeric factorization of the same pattern); UMFPACK on BENCH_UMF_COUNT (100).
-# The output says which numbers are extrapolated.
+# far too slow on a loaded 2-core machine today), else a documented stand-in. Exact
+# tilings of N = 1024 packings at p = 1e-4 are unstable (3 to 33 negative modes for 2 x 2
+# to 4 x 8 tilings: the tile is stable only against perturbations with its own period),
+# and re-minimizing a displaced 4 x 8 tiling with `marginal relax` ran for 31 minutes
+# without finishing today. So:
+#   - default: bench/results/rheology/t32768-p1e-3.txt, the exact 4 x 8 tiling of the
+#     N = 1024 packing at p = 1e-3, seed 1 (out/validate/rheology/, made if missing),
+#     which is stable (no negative modes) and force balanced at p = 1e-3: the pattern and
+#     size of an N = 32768 packing (z = 4.2 instead of 4.04 at p = 1e-4);
+#   - BENCH_RELAX_P1E4=1: the 4 x 8 tiling of an N = 1024, p = 1e-4 packing, every particle
+#     displaced by up to 1e-5 d and re-minimized at fixed cell (a genuine stable packing
+#     near p = 1e-4; slow).
+# The per-frequency LU baselines cannot run all 100 frequencies here (one complex
+# factorization takes minutes on the loaded machine): Eigen SparseLU is timed on
+# BENCH_LU_COUNT (2) frequencies, UMFPACK by default on the fast method's 3 control
+# solves (BENCH_UMF_COUNT=0; a positive count times that many frequencies instead), both
+# extrapolated linearly to 100 (each frequency is one numeric factorization of the same
+# pattern). The output says which numbers are extrapolated.
 set -euo pipefail
 build=${1:-build}
 bin=$build/bin
@@ -29,7 +37,7 @@ drv=$bin/bench_rheology
 [ -x "$bin/marginal" ] || { echo "run-rheology: $bin/marginal missing" >&2; exit 1; }
 res=bench/results/rheology
 mkdir -p "$res"
-echo "cores: $(nproc); load average: $(cut -d' ' -f1-3 /proc/loadavg)"
+echo "cores: $(nproc --all); load average: $(cut -d' ' -f1-3 /proc/loadavg)"
 
 if [ -n "${BENCH_RHEO_PACKING:-}" ]; then
   packing=$BENCH_RHEO_PACKING
@@ -40,10 +48,10 @@ elif [ "${BENCH_MAKE_P32768:-0}" = 1 ]; then
   echo "making $packing: marginal pack --n 32768 --pressure 1e-4 --seed 1"
   "$bin/marginal" pack --n 32768 --pressure 1e-4 --seed 1 -o "$packing.tmp.h5" --json >"$res/p32768-pack.json"
   mv "$packing.tmp.h5" "$packing"
-else
+elif [ "${BENCH_RELAX_P1E4:-0}" = 1 ]; then
   packing=$res/t32768-p1e-4.h5
   if [ ! -s "$packing" ]; then
-    tile=${BENCH_RHEO_TILE:-out/validate/rheology/packing-N1024-p1e-4-s2.h5}
+    tile=out/validate/rheology/packing-N1024-p1e-4-s2.h5
     if [ ! -s "$tile" ]; then
       mkdir -p "$(dirname "$tile")"
       echo "making the tile $tile: marginal pack --n 1024 --pressure 1e-4 --seed 2"
@@ -56,16 +64,31 @@ else
       "$bin/marginal" relax "$res/t32768-start.txt" -o "$packing.tmp.h5" --json >"$res/t32768-relax.json"
     mv "$packing.tmp.h5" "$packing"
   fi
-  echo "no $res/p32768.h5 (BENCH_MAKE_P32768=1 makes it): using the stand-in $packing"
+  echo "no $res/p32768.h5: using the stand-in $packing (relaxed tiling near p = 1e-4)"
+else
+  packing=$res/t32768-p1e-3.txt
+  if [ ! -s "$packing" ]; then
+    tile=out/validate/rheology/packing-N1024-p1e-3-s1.h5
+    if [ ! -s "$tile" ]; then
+      mkdir -p "$(dirname "$tile")"
+      echo "making the tile $tile: marginal pack --n 1024 --pressure 1e-3 --seed 1"
+      "$bin/marginal" pack --n 1024 --pressure 1e-3 --seed 1 -o "$tile.tmp.h5" --json >/dev/null
+      mv "$tile.tmp.h5" "$tile"
+    fi
+    /usr/bin/python3 bench/rheology/tile_packing.py "$tile" 4 8 "$packing.tmp"
+    mv "$packing.tmp" "$packing"
+  fi
+  echo "no $res/p32768.h5 (BENCH_MAKE_P32768=1 makes it): using the stand-in $packing, the exact 4 x 8 tiling" \
+    "of an N = 1024 packing at p = 1e-3 (p = 1e-4 tilings are unstable)"
 fi
 "$bin/marginal" info "$packing" --json | /usr/bin/python3 -c '
 import json, sys
 r = json.load(sys.stdin)
-print(f"packing {r[\"input\"]}: N = {r[\"n\"]}, {r[\"n_rattlers\"]} rattlers, p = {r[\"pressure\"]:.4e}, "
-      f"z = {r[\"z\"]:.3f}, max force {r[\"max_force\"]:.1e}")'
+print("packing {}: N = {}, {} rattlers, p = {:.4e}, z = {:.3f}, max force {:.1e}".format(
+    r["input"], r["n"], r["n_rattlers"], r["pressure"], r["z"], r["max_force"]))'
 
-lu=${BENCH_LU_COUNT:-4}
-umf=${BENCH_UMF_COUNT:-100}
+lu=${BENCH_LU_COUNT:-2}
+umf=${BENCH_UMF_COUNT:-0}
 out=$res/bench-N32768.json
 echo "== bench_rheology $packing --damping contact --beta 1 --omega 1e-8:1e2:100 --lu-count $lu --umfpack-count $umf"
 "$drv" "$packing" --damping contact --beta 1 --omega 1e-8:1e2:100 --lu-count "$lu" --umfpack-count "$umf" \

@@ -9,7 +9,9 @@
 // the matrix sizes and the core count. A baseline can be timed on a subset of the
 // frequencies (--baseline-count) when a full sweep would take too long; its time is then
 // extrapolated linearly to all frequencies and marked as such (per-frequency
-// factorizations of one pattern cost the same at every frequency).
+// factorizations of one pattern cost the same at every frequency); with
+// --umfpack-count 0 the fast method's control solves (UMFPACK at the ends and at the
+// worst estimate) are the UMFPACK sample.
 #include <chrono>
 #include <cmath>
 #include <iostream>
@@ -120,7 +122,8 @@ int main(int argc, char** argv) {
     app.add_option("--controls", controls, "fast method control solves (timed separately)")->capture_default_str();
     app.add_option("--lu-count", luCount, "frequencies timed with Eigen SparseLU (rest extrapolated)")
         ->capture_default_str();
-    app.add_option("--umfpack-count", umfCount, "frequencies timed with UMFPACK (rest extrapolated)")
+    app.add_option("--umfpack-count", umfCount,
+                   "frequencies timed with UMFPACK (rest extrapolated); 0 = time the control solves")
         ->capture_default_str();
     app.add_flag("--no-prestress", noPrestress, "springs at rest instead of contacts");
     CLI11_PARSE(app, argc, argv);
@@ -152,6 +155,8 @@ int main(int argc, char** argv) {
         const TransferSweep fast = rationalKrylovTransfer(s.K, s.B, b, omega, ro);
         const double tFast = now() - t1;
         MARGINAL_CHECK(!fast.indefinite, "K + omega B not positive definite: fast method not applicable");
+        std::cerr << fmt::format("  fast {:.2f} s ({} shifts, basis {}, estimate {:.1e}); {} control solves...\n",
+                                 tFast, fast.shifts.size(), fast.basis, fast.maxEstimate, controls);
         // the control check that `marginal rheology` adds, timed on its own
         t1 = now();
         std::vector<Index> cidx;
@@ -171,9 +176,20 @@ int main(int argc, char** argv) {
             controlErr = std::max(controlErr, std::abs(fast.H[cidx[q]] - check.H[static_cast<Index>(q)]) /
                                                   std::abs(check.H[static_cast<Index>(q)]));
 
-        std::cerr << fmt::format("  fast {:.2f} s ({} shifts, basis {}); UMFPACK on {} frequencies...\n", tFast,
-                                 fast.shifts.size(), fast.basis, std::min<long>(umfCount, omega.size()));
-        const Baseline umf = umfpack(s.K, s.B, b, omega, umfCount);
+        // --umfpack-count 0: the control solves are the UMFPACK sample (the same per-frequency
+        // complex LU, symbolic analysis included), which saves their cost on a slow machine
+        Baseline umf;
+        if (umfCount == 0) {
+            MARGINAL_CHECK(!cidx.empty(), "--umfpack-count 0 needs --controls > 0");
+            umf.seconds = tControl;
+            umf.idx = cidx;
+            umf.H = check.H;
+            umf.fullSeconds = tControl * static_cast<double>(omega.size()) / static_cast<double>(cidx.size());
+        } else {
+            std::cerr << fmt::format("  control {:.2f} s; UMFPACK on {} frequencies...\n", tControl,
+                                     std::min<long>(umfCount, omega.size()));
+            umf = umfpack(s.K, s.B, b, omega, umfCount);
+        }
         std::cerr << fmt::format("  UMFPACK {:.2f} s; Eigen SparseLU on {} frequencies...\n", umf.seconds,
                                  std::min<long>(luCount, omega.size()));
         const Baseline elu = eigenSparseLU(s.K, s.B, b, omega, luCount);

@@ -3,8 +3,8 @@ of a relaxed packing (HDF5 or text). A tiling of a force-balanced packing is its
 balanced at the same pressure, with the same contact network repeated; its sparsity (one
 row block per particle, about z neighbours) is that of a genuine packing of kx ky N
 particles, so factorization and solve costs are representative. Its G*(omega) equals the
-tile's (the response to a homogeneous strain is periodic with the tile), which the
-benchmark driver checks. Near jamming such a tiling is often unstable (the tile is
+tile's when it is stable (the response to a homogeneous strain is then periodic with the
+tile). Near jamming such a tiling is often unstable (the tile is
 stable only against perturbations with its own period): with AMPLITUDE > 0 every particle
 is displaced by a uniform random vector in [-AMPLITUDE, AMPLITUDE]^2 [d] (seed SEED), so
 that `marginal relax` can take the tiling down to a nearby stable state.

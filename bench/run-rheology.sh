@@ -39,6 +39,14 @@ res=bench/results/rheology
 mkdir -p "$res"
 echo "cores: $(nproc --all); load average: $(cut -d' ' -f1-3 /proc/loadavg)"
 
+# make_tile FILE P SEED: the N = 1024 tile (shared with the validation) unless it exists
+make_tile() {
+  [ -s "$1" ] && return 0
+  mkdir -p "$(dirname "$1")"
+  echo "making the tile $1: marginal pack --n 1024 --pressure $2 --seed $3"
+  "$bin/marginal" pack --n 1024 --pressure "$2" --seed "$3" -o "$1.tmp.h5" --json >/dev/null
+  mv "$1.tmp.h5" "$1"
+}
 if [ -n "${BENCH_RHEO_PACKING:-}" ]; then
   packing=$BENCH_RHEO_PACKING
 elif [ -s "$res/p32768.h5" ]; then
@@ -52,12 +60,7 @@ elif [ "${BENCH_RELAX_P1E4:-0}" = 1 ]; then
   packing=$res/t32768-p1e-4.h5
   if [ ! -s "$packing" ]; then
     tile=out/validate/rheology/packing-N1024-p1e-4-s2.h5
-    if [ ! -s "$tile" ]; then
-      mkdir -p "$(dirname "$tile")"
-      echo "making the tile $tile: marginal pack --n 1024 --pressure 1e-4 --seed 2"
-      "$bin/marginal" pack --n 1024 --pressure 1e-4 --seed 2 -o "$tile.tmp.h5" --json >/dev/null
-      mv "$tile.tmp.h5" "$tile"
-    fi
+    make_tile "$tile" 1e-4 2
     echo "making $packing: 4 x 8 tiling of $tile, displaced by 1e-5, relaxed at fixed cell"
     /usr/bin/python3 bench/rheology/tile_packing.py "$tile" 4 8 "$res/t32768-start.txt" 1e-5 1
     /usr/bin/time -f "relax: %e s wall, %M KiB peak" \
@@ -69,12 +72,7 @@ else
   packing=$res/t32768-p1e-3.txt
   if [ ! -s "$packing" ]; then
     tile=out/validate/rheology/packing-N1024-p1e-3-s1.h5
-    if [ ! -s "$tile" ]; then
-      mkdir -p "$(dirname "$tile")"
-      echo "making the tile $tile: marginal pack --n 1024 --pressure 1e-3 --seed 1"
-      "$bin/marginal" pack --n 1024 --pressure 1e-3 --seed 1 -o "$tile.tmp.h5" --json >/dev/null
-      mv "$tile.tmp.h5" "$tile"
-    fi
+    make_tile "$tile" 1e-3 1
     /usr/bin/python3 bench/rheology/tile_packing.py "$tile" 4 8 "$packing.tmp"
     mv "$packing.tmp" "$packing"
   fi

@@ -182,14 +182,30 @@ TEST(ModesLanczos, LanczosRouteBracketsSchurComplement) {
     }
 }
 
-// N = 1024 packing prepared here (random bidisperse start, relaxed to p = 1e-2): the
-// lowest 12 modes from shift-invert Lanczos equal the dense ones to 1e-9.
+// N = 1024: the PD network (springs at rest, SPEC 5 without pre-stress) of the N = 64,
+// p = 1e-2 reference packing tiled 4 x 4; no minimization, so the test does not depend on
+// the packing protocol. (With pre-stress the tiling is unstable: 9 negative modes at
+// wavevectors the tile's own cell excludes.) Its modes are Bloch waves of the tile at the
+// 16 wavevectors of the supercell, degenerate in +-k pairs, which the overlap check below
+// skips. The lowest 12 modes from shift-invert Lanczos equal the dense ones to 1e-9.
 TEST(ModesLanczos, ShiftInvertLowestModesEqualDenseN1024Slow) {
-    Packing<2> pk = randomBidisperse<2>(1024, 0.88, 3);
-    PressureOptions po;
-    po.target = 1e-2;
-    relaxToPressure(pk, po, RelaxOptions{});
-    const ModeProblem<2> p = buildModeProblem<2>(termsOf(pk), true);
+    auto tile = io::read(std::string(MARGINAL_REFERENCE_DIR) + "/packing-N64-p1e-2.txt").packing();
+    const Mat<2> h = tile.cell.matrix();
+    const Index n0 = tile.size();
+    for (Index i = 0; i < n0; ++i) tile.positions.col(i) = tile.cell.wrap(tile.positions.col(i));  // one image each
+    const int k = 4;
+    Packing<2> pk;
+    pk.cell = Cell<2>(k * h);
+    pk.positions.resize(2, k * k * n0);
+    pk.radii.resize(k * k * n0);
+    for (int j = 0; j < k; ++j)
+        for (int i = 0; i < k; ++i) {
+            const Index t = k * j + i;
+            pk.positions.middleCols(t * n0, n0) = tile.positions.colwise() + (i * h.col(0) + j * h.col(1));
+            pk.radii.segment(t * n0, n0) = tile.radii;
+        }
+    ASSERT_EQ(pk.size(), 1024);
+    const ModeProblem<2> p = buildModeProblem<2>(termsOf(pk), false);
     const Dense d = denseModes(p);
     for (double sigma : {0.0, -1e-3}) {
         LowestModesOptions lo;
@@ -197,6 +213,7 @@ TEST(ModesLanczos, ShiftInvertLowestModesEqualDenseN1024Slow) {
         lo.sigma = sigma;
         const LowestModes l = lowestModes(p, lo);
         ASSERT_EQ(l.eigenvalues.size(), 12);
+        Index separated = 0;
         EXPECT_LT(l.maxResidual, 1e-10);
         for (Index n = 0; n < 12; ++n) {
             EXPECT_NEAR(l.eigenvalues[n], d.lambda[n], 1e-9 * d.lambda[n]) << "sigma " << sigma << " mode " << n;
@@ -204,8 +221,15 @@ TEST(ModesLanczos, ShiftInvertLowestModesEqualDenseN1024Slow) {
             const double gapAbove = d.lambda[n + 1] - d.lambda[n];
             if (std::min(gapBelow, gapAbove) > 1e-4 * d.lambda[n]) {
                 EXPECT_GT(std::abs(l.vectors.col(n).dot(d.V.col(n))), 1.0 - 1e-9) << "mode " << n;
+                ++separated;
+            } else {
+                // a degenerate pair: the Lanczos vector lies in the dense pair's plane
+                const Index m = gapBelow <= 1e-4 * d.lambda[n] ? n - 1 : n + 1;
+                const double a = l.vectors.col(n).dot(d.V.col(n)), b = l.vectors.col(n).dot(d.V.col(m));
+                EXPECT_GT(a * a + b * b, 1.0 - 1e-9) << "mode " << n;
             }
         }
+        EXPECT_GE(separated, 2) << "sigma " << sigma;
     }
 }
 

@@ -16,6 +16,12 @@
 // farther than r_c as long as 2 max|d_i| + ||A - 1||_F (r_c + skin) < skin. So the list is
 // rebuilt only when some particle has moved more than (about) half the skin, or the cell
 // changed enough.
+//
+// Each entry also keeps its periodic image: the lattice vector n (integer coordinates)
+// with r_ij = x_j - x_i + h n the minimum image at the build. While the list is valid an
+// overlapping pair keeps that image (any other image is farther than the cutoff, because
+// the interaction range is below half the cell width), so the force loop adds the cached
+// shift h n instead of rounding fractional coordinates for every pair.
 #pragma once
 
 #include <algorithm>
@@ -47,6 +53,17 @@ public:
     /// Row i of the list: neighbours()[offsets()[i] .. offsets()[i+1]).
     const std::vector<Index>& offsets() const { return m_offsets; }
     const std::vector<Index>& neighbours() const { return m_neighbours; }
+    /// Per entry, the shift h n to add to x_j - x_i (h the given, current cell matrix).
+    const std::vector<Vec<D>>& shifts(const Cell<D>& cell) {
+        if (!m_shiftsValid || cell.matrix() != m_hShift) {
+            m_shifts.resize(m_images.size());
+            const Mat<D> h = cell.matrix();
+            for (std::size_t q = 0; q < m_images.size(); ++q) m_shifts[q] = h * m_images[q];
+            m_hShift = h;
+            m_shiftsValid = true;
+        }
+        return m_shifts;
+    }
     Index rebuilds() const { return m_rebuilds; }
     double skin() const { return m_skin; }
     void invalidate() { m_built = false; }
@@ -71,6 +88,9 @@ private:
     Points<D> m_xBuild;
     Mat<D> m_hBuildInv;
     std::vector<Index> m_offsets, m_neighbours;
+    std::vector<Vec<D>> m_images, m_shifts;  // integer lattice coordinates n; h n for m_hShift
+    Mat<D> m_hShift;
+    bool m_shiftsValid = false;
     Index m_rebuilds = 0;
 };
 
@@ -154,12 +174,19 @@ void NeighbourList<D>::build(const Cell<D>& cell, const Points<D>& x, const VecX
     }
     for (Index i = 0; i < n; ++i) m_offsets[i + 1] += m_offsets[i];
     m_neighbours.resize(m_offsets[n]);
+    m_images.resize(m_offsets[n]);
+    const Mat<D> hinv = cell.inverse();
 #pragma omp parallel for schedule(static)
     for (Index i = 0; i < n; ++i) {
         Index p = m_offsets[i];
         visit(i, [&](Index j) { m_neighbours[p++] = j; });
         std::sort(m_neighbours.begin() + m_offsets[i], m_neighbours.begin() + m_offsets[i + 1]);
+        for (Index q = m_offsets[i]; q < m_offsets[i + 1]; ++q) {
+            const Vec<D> s = hinv * (x.col(m_neighbours[q]) - x.col(i));
+            for (int a = 0; a < D; ++a) m_images[q][a] = -std::nearbyint(s[a]);
+        }
     }
+    m_shiftsValid = false;
 
     m_xBuild = x;
     m_hBuildInv = cell.inverse();

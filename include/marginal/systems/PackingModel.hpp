@@ -40,6 +40,7 @@ public:
         if (forces) forces->setZero(D, n);
         const auto& off = m_list.offsets();
         const auto& nbr = m_list.neighbours();
+        const auto& shift = m_list.shifts(cell);
         const double k = m_contact.k;
         // NOTE: threads only pay above a few thousand particles (per-step work ~ 10 us per
         // 1000 particles); below that the fork/join cost dominates.
@@ -51,12 +52,13 @@ public:
             const Vec<D> xi = x.col(i);
             for (Index q = off[i]; q < off[i + 1]; ++q) {
                 const Index j = nbr[q];
-                const Vec<D> r = cell.minimumImage(x.col(j) - xi);
+                const Vec<D> r = x.col(j) - xi + shift[q];  // the minimum image (NeighbourList)
                 const double R = radii[i] + radii[j];
-                const double d2 = r.squaredNorm();
-                if (d2 >= R * R) continue;
-                const double dist = std::sqrt(d2);
-                const double delta = R - dist;
+                // Branch-free: about half of the listed pairs overlap, in no predictable
+                // order, so a test per pair costs more (mispredictions) than the arithmetic;
+                // non-overlapping pairs contribute exact zeros.
+                const double dist = std::sqrt(r.squaredNorm());
+                const double delta = std::max(R - dist, 0.0);
                 const double fmag = k * delta / dist;  // |F_ij| / |r|
                 f -= fmag * r;                           // force on i from j
                 e += 0.25 * k * delta * delta;           // half of (k/2) delta^2

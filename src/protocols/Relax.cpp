@@ -1,6 +1,7 @@
 // Equilibration protocols: see protocols/Relax.hpp.
 #include "marginal/protocols/Relax.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
@@ -183,7 +184,16 @@ int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps,
     int steps = 0, damped = 0;
     constexpr int kMaxDampedSteps = 6;
     SparseCholesky chol;
+    std::vector<int> patternInner, patternOuter;
+    const double res0 = res;
     for (; steps < maxSteps && res >= 1.0; ++steps) {
+        // Near a minimum with a settled contact network Newton gains orders of magnitude
+        // per step; still far from the tolerance after four steps means the network is
+        // still changing, and FIRE is the cheaper way on.
+        if (steps >= 4 && res > 1e-2 * res0) {
+            if (std::getenv("MARGINAL_DEBUG_NEWTON")) fmt::print(stderr, "newton: slow progress after {} steps\n", steps);
+            break;
+        }
         const auto terms = termsOf(p, model);
         const auto rattler = findRattlers<D>(terms.nNodes, terms.pairs);
         const DofMap map = DofMap::build<D>(terms.nNodes, {});
@@ -231,7 +241,17 @@ int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps,
         const double fmax = f.cwiseAbs().maxCoeff();
         double shift = std::max(1e-12, std::min(1e-8, 1e-2 * fmax));
         const VecX diag = K.diagonal();
-        chol.analyze(K);
+        // The symbolic analysis (orderings) is reused while the contact network, and hence
+        // the sparsity pattern, stays the same.
+        const bool samePattern = static_cast<std::size_t>(K.nonZeros()) == patternInner.size() &&
+                                 std::equal(K.innerIndexPtr(), K.innerIndexPtr() + K.nonZeros(), patternInner.begin()) &&
+                                 std::equal(K.outerIndexPtr(), K.outerIndexPtr() + K.outerSize() + 1, patternOuter.begin(),
+                                            patternOuter.end());
+        if (!samePattern) {
+            chol.analyze(K);
+            patternInner.assign(K.innerIndexPtr(), K.innerIndexPtr() + K.nonZeros());
+            patternOuter.assign(K.outerIndexPtr(), K.outerIndexPtr() + K.outerSize() + 1);
+        }
         bool factored = false;
         for (; shift <= 1e-1 && !factored; shift *= 10.0) {
             for (Index i = 0; i < p.size(); ++i)

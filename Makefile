@@ -16,7 +16,10 @@ build: deps
 run: build
 	@bash scripts/main-job.sh $(BUILD)/bin/marginal out
 
-test: build
+# The tests need only the command and the test binary (the benchmarks are built by make build/bench).
+test: deps
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS) >/dev/null
+	@cmake --build $(BUILD) -j $(JOBS) --target marginal_cli marginal_tests
 	@cd $(BUILD) && ctest --output-on-failure --no-tests=error -j $(JOBS) -L fast
 	@$(MAKE) --no-print-directory test-asan
 

@@ -148,6 +148,12 @@ namespace {
 // backbone keeps its exact Hessian, so convergence there is quadratic.
 constexpr double kRattlerShift = 1e-4;  // [k]
 
+// MARGINAL_DEBUG_NEWTON set: every FIRE stage and Newton attempt says on stderr how it went.
+bool debugNewton() {
+    static const bool on = std::getenv("MARGINAL_DEBUG_NEWTON") != nullptr;
+    return on;
+}
+
 //
 // volumeOnly: the cell keeps its shape and only eps_p is free (the Steps route's finish:
 // the exact target pressure at fixed cell shape; the shear stress is not controlled).
@@ -191,7 +197,7 @@ int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps,
         // per step; still far from the tolerance after four steps means the network is
         // still changing, and FIRE is the cheaper way on.
         if (steps >= 4 && res > 1e-2 * res0) {
-            if (std::getenv("MARGINAL_DEBUG_NEWTON")) fmt::print(stderr, "newton: slow progress after {} steps\n", steps);
+            if (debugNewton()) fmt::print(stderr, "newton: slow progress after {} steps\n", steps);
             break;
         }
         const auto terms = termsOf(p, model);
@@ -261,7 +267,7 @@ int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps,
             factored = chol.factorize(K);
         }
         if (!factored) {
-            if (std::getenv("MARGINAL_DEBUG_NEWTON")) fmt::print(stderr, "newton: factorization failed at step {}\n", steps);
+            if (debugNewton()) fmt::print(stderr, "newton: factorization failed at step {}\n", steps);
             break;
         }
         const VecX dx = chol.solve(rhs);
@@ -299,7 +305,7 @@ int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps,
             }
         }
         if (!accepted) {
-            if (std::getenv("MARGINAL_DEBUG_NEWTON")) fmt::print(stderr, "newton: no decrease at step {} (residual {})\n", steps, res);
+            if (debugNewton()) fmt::print(stderr, "newton: no decrease at step {} (residual {})\n", steps, res);
             p.positions = x0;
             p.cell = c0;
             break;
@@ -308,9 +314,9 @@ int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps,
         // residual falls quadratically; a run of damped steps means contacts are still
         // changing, which FIRE handles more cheaply than repeated factorizations.
         damped = step < 1.0 ? damped + 1 : 0;
-        if (std::getenv("MARGINAL_DEBUG_NEWTON")) fmt::print(stderr, "  newton step {} t {} residual {:.3e}\n", steps, step, res);
+        if (debugNewton()) fmt::print(stderr, "  newton step {} t {} residual {:.3e}\n", steps, step, res);
         if (damped >= kMaxDampedSteps) {
-            if (std::getenv("MARGINAL_DEBUG_NEWTON")) fmt::print(stderr, "newton: {} damped steps in a row at step {}\n", damped, steps);
+            if (debugNewton()) fmt::print(stderr, "newton: {} damped steps in a row at step {}\n", damped, steps);
             ++steps;
             break;
         }
@@ -345,7 +351,7 @@ RelaxReport relaxFixedCell(Packing<D>& p, const RelaxOptions& opt) {
         const auto fr = fire(obj, x, opt.fire, {}, opt.progress);
         p.positions = Eigen::Map<const Points<D>>(x.data(), D, p.size());
         rep.iterations += fr.iterations;
-        if (std::getenv("MARGINAL_DEBUG_NEWTON"))
+        if (debugNewton())
             fmt::print(stderr, "relax: FIRE stage {:.0e} p: {} iterations, max |force| {:.3e}, pressure {:.4e}\n", rel,
                        fr.iterations, fr.maxGradient, obj.state().pressure());
         if (rel == 0.0 || !opt.newton || fr.maxGradient < opt.forceTol) break;
@@ -353,7 +359,7 @@ RelaxReport relaxFixedCell(Packing<D>& p, const RelaxOptions& opt) {
         // that a failed attempt cannot carry the packing into another basin.
         const Points<D> before = p.positions;
         const int ns = newtonPolish(p, model, opt.forceTol, opt.newtonMaxSteps);
-        if (std::getenv("MARGINAL_DEBUG_NEWTON")) fmt::print(stderr, "relax: {} Newton steps\n", ns);
+        if (debugNewton()) fmt::print(stderr, "relax: {} Newton steps\n", ns);
         rep.newtonSteps += ns;
         Points<D> f;
         model.compute(p, &f);

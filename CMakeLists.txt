@@ -18,6 +18,10 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wno-unused-parameter)
+# sqrt never sets errno (the code does not read it): lets the compiler use the sqrtsd
+# instruction without a branch to libm in the pair loops. Results are unchanged (IEEE
+# sqrt is correctly rounded either way).
+add_compile_options(-fno-math-errno)
 if(MARGINAL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
@@ -81,6 +85,17 @@ if(MARGINAL_TESTS)
   # NOTE: one label only: gtest_discover_tests flattens a list value ("a;b") into separate
   # property names, which once left the sanitizer build with no labelled test at all.
   gtest_discover_tests(marginal_tests PROPERTIES LABELS fast DISCOVERY_TIMEOUT 120)
+  # marginal_<area>_tests: one area's GoogleTest sources alone (they are also part of
+  # marginal_tests), for quick iteration on that area; not built by default.
+  function(marginal_area_test_binary area)
+    add_executable(marginal_${area}_tests EXCLUDE_FROM_ALL ${MARGINAL_${area}_TEST_SOURCES})
+    target_link_libraries(marginal_${area}_tests PRIVATE marginal GTest::gtest GTest::gtest_main)
+    target_compile_definitions(marginal_${area}_tests PRIVATE
+      MARGINAL_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+      MARGINAL_REFERENCE_DIR="${CMAKE_SOURCE_DIR}/../shared/reference-data")
+  endfunction()
+  marginal_area_test_binary(modes)
+  marginal_area_test_binary(rheology)
   # Command-line tests (scripts driving build/bin/marginal), one fragment per area. Not in
   # the sanitizer build, which builds only marginal_tests (make test-asan).
   if(NOT MARGINAL_SANITIZE)

@@ -13,6 +13,7 @@ struct RelaxArgs {
     double tol = 1e-10;
     bool fire2 = false;
     bool noNewton = false;
+    bool newton = false;
     std::string route = "steps";
     long maxIter = 5'000'000;
     double dtMax = 0.5;
@@ -25,8 +26,11 @@ void addRelaxOptions(CLI::App* sub, RelaxArgs& a) {
     sub->add_option("--tol", a.tol, "force tolerance T: stop when max |force component| < T [k d]")
         ->capture_default_str()->check(CLI::PositiveNumber);
     sub->add_flag("--fire2", a.fire2, "use the FIRE 2.0 corrections (Guenole et al. 2020) instead of FIRE");
-    sub->add_flag("--no-newton", a.noNewton,
-                  "do not finish with Newton steps (sparse Hessian + Cholesky); FIRE all the way");
+    sub->add_flag("--newton", a.newton,
+                  "finish with Newton steps (sparse Hessian + Cholesky) once FIRE is close; lands exactly on "
+                  "--pressure, but is slower than FIRE alone in the measured cases");
+    sub->add_flag("--no-newton", a.noNewton, "FIRE all the way (the default; kept for scripts)")
+        ->excludes("--newton");
     sub->add_option("--route", a.route,
                     "how to reach --pressure: 'cell' = enthalpy minimization with cell degrees of freedom, "
                     "'steps' = fixed-cell FIRE plus affine volume steps (the thesis's route)")
@@ -49,7 +53,7 @@ RelaxOptions relaxOptions(const RelaxArgs& a, const std::string& label) {
     o.forceTol = a.tol;
     o.fire.fire2 = a.fire2;
     o.fire.maxIterations = a.maxIter;
-    o.newton = !a.noNewton;
+    o.newton = a.newton && !a.noNewton;
     o.progress = fireProgress(label);
     o.fire.dtMaxFactor = a.dtMax / o.fire.dt0;
     return o;
@@ -67,7 +71,7 @@ int finish(io::SystemFile& f, const RelaxReport& rep, double seconds, const Rela
     parameters["code_version"] = kVersion;
     parameters["tol"] = a.tol;
     parameters["fire2"] = a.fire2;
-    parameters["newton"] = !a.noNewton;
+    parameters["newton"] = a.newton && !a.noNewton;
     parameters["dt_max"] = a.dtMax;
     f.parameters = parameters;
     f.results = report;

@@ -10,7 +10,8 @@ list(APPEND MARGINAL_SOURCES
   src/modes/Spectrum.cpp
   src/modes/Gruneisen.cpp
   src/modes/NormalModes.cpp)
-list(APPEND MARGINAL_TEST_SOURCES
+set(MARGINAL_modes_TEST_SOURCES
   tests/regression/test_modes_reference.cpp
   tests/consistency/test_modes_lanczos.cpp
   tests/consistency/test_modes_gruneisen.cpp)
+list(APPEND MARGINAL_TEST_SOURCES ${MARGINAL_modes_TEST_SOURCES})

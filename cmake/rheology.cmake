@@ -8,7 +8,8 @@ list(APPEND MARGINAL_SOURCES
   src/rheology/ComplexModulus.cpp
   src/rheology/RelaxationSpectrum.cpp
   src/rheology/NonAffine.cpp)
-list(APPEND MARGINAL_TEST_SOURCES
+set(MARGINAL_rheology_TEST_SOURCES
   tests/unit/test_damping_laws.cpp
   tests/consistency/test_rheology_consistency.cpp
   tests/regression/test_rheology_reference.cpp)
+list(APPEND MARGINAL_TEST_SOURCES ${MARGINAL_rheology_TEST_SOURCES})

@@ -2,6 +2,7 @@
 #include "marginal/protocols/Relax.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 
@@ -153,6 +154,11 @@ bool debugNewton() {
     static const bool on = std::getenv("MARGINAL_DEBUG_NEWTON") != nullptr;
     return on;
 }
+// seconds since the first call (the time stamps of the debug lines)
+double debugClock() {
+    static const auto t0 = std::chrono::steady_clock::now();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
 //
 // volumeOnly: the cell keeps its shape and only eps_p is free (the Steps route's finish:
@@ -254,7 +260,10 @@ int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps,
                                  std::equal(K.outerIndexPtr(), K.outerIndexPtr() + K.outerSize() + 1, patternOuter.begin(),
                                             patternOuter.end());
         if (!samePattern) {
-            chol.analyze(K);
+            // AMD on the node graph: cheap, and the fill of a packing Hessian hardly matters
+            // here next to the ordering's own cost (METIS is slower than the factorization)
+            if (nc == 0) chol.analyze(K, SparseCholesky::Ordering::Amd, D);
+            else chol.analyze(K, SparseCholesky::Ordering::Amd);
             patternInner.assign(K.innerIndexPtr(), K.innerIndexPtr() + K.nonZeros());
             patternOuter.assign(K.outerIndexPtr(), K.outerIndexPtr() + K.outerSize() + 1);
         }
@@ -314,7 +323,7 @@ int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps,
         // residual falls quadratically; a run of damped steps means contacts are still
         // changing, which FIRE handles more cheaply than repeated factorizations.
         damped = step < 1.0 ? damped + 1 : 0;
-        if (debugNewton()) fmt::print(stderr, "  newton step {} t {} residual {:.3e}\n", steps, step, res);
+        if (debugNewton()) fmt::print(stderr, "  newton step {} t {} residual {:.3e} [{:.1f} s]\n", steps, step, res, debugClock());
         if (damped >= kMaxDampedSteps) {
             if (debugNewton()) fmt::print(stderr, "newton: {} damped steps in a row at step {}\n", damped, steps);
             ++steps;
@@ -352,8 +361,8 @@ RelaxReport relaxFixedCell(Packing<D>& p, const RelaxOptions& opt) {
         p.positions = Eigen::Map<const Points<D>>(x.data(), D, p.size());
         rep.iterations += fr.iterations;
         if (debugNewton())
-            fmt::print(stderr, "relax: FIRE stage {:.0e} p: {} iterations, max |force| {:.3e}, pressure {:.4e}\n", rel,
-                       fr.iterations, fr.maxGradient, obj.state().pressure());
+            fmt::print(stderr, "relax: FIRE stage {:.0e} p: {} iterations, max |force| {:.3e}, pressure {:.4e} [{:.1f} s]\n", rel,
+                       fr.iterations, fr.maxGradient, obj.state().pressure(), debugClock());
         if (rel == 0.0 || !opt.newton || fr.maxGradient < opt.forceTol) break;
         // Newton either finishes or leaves no trace: FIRE goes on from where it stopped, so
         // that a failed attempt cannot carry the packing into another basin.

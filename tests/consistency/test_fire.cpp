@@ -135,6 +135,7 @@ TEST(Relax, NewtonFinishReachesToleranceAndSameMinimum) {
     fireOnly.newton = false;
     const auto rf = relaxFixedCell<2>(pf, fireOnly);
     RelaxOptions withNewton;
+    withNewton.newton = true;
     const auto rn = relaxFixedCell<2>(pn, withNewton);
     expectRelaxed(pn, rn, e0, 1e-10);
     // Same start, same FIRE trajectory down to the switch: the same minimum.
@@ -185,13 +186,20 @@ TEST(Relax, StressControlReachesTargetPressureStepsRoute) {
 
 // p = 1e-3 (p N^2 = 4 for N = 64: still jammed with a stable contact network), both routes.
 TEST(Relax, StressControlReachesLowerPressureBothRoutes) {
-    for (auto route : {PressureOptions::Route::Cell, PressureOptions::Route::Steps}) {
+    for (auto route : {PressureOptions::Route::Cell, PressureOptions::Route::Steps})
+    for (bool newton : {false, true}) {
         SCOPED_TRACE(route == PressureOptions::Route::Cell ? "route cell" : "route steps");
+        SCOPED_TRACE(newton ? "with Newton" : "FIRE only");
         Packing<2> p = randomBidisperse<2>(64, 0.8423, 4);
         PressureOptions po;
         po.target = 1e-3;
         po.route = route;
-        const auto rep = relaxToPressure<2>(p, po, RelaxOptions{});
+        RelaxOptions opt;
+        opt.newton = newton;
+        const auto rep = relaxToPressure<2>(p, po, opt);
+        if (!newton) {
+            EXPECT_EQ(rep.newtonSteps, 0);
+        }
         PackingState<2> s;
         EXPECT_LT(maxForce<2>(p, &s), 1e-10);
         EXPECT_LE(std::abs(s.pressure() - po.target), po.relTol * po.target) << "p = " << s.pressure();

@@ -87,27 +87,44 @@ FireResult fire(Obj& obj, VecX& x, const FireParams& prm, std::vector<FireBlock>
             const auto& bl = blocks[b];
             auto vb = v.segment(bl.offset, bl.size);
             auto gb = g.segment(bl.offset, bl.size);
-            const double P = -gb.dot(vb);  // F . v with F = -g
             if (!prm.fire2) {
+                // One pass for the power P = F . v (F = -g) and the two norms, one pass for
+                // mixing, the semi-implicit Euler velocity update (v += F dt / m), the cap
+                // and the position update (x += v dt).
+                double P = 0.0, gg = 0.0, vv = 0.0;
+                for (Index i = 0; i < bl.size; ++i) {
+                    P -= gb[i] * vb[i];
+                    gg += gb[i] * gb[i];
+                    vv += vb[i] * vb[i];
+                }
+                double keep = 1.0, mix = 0.0;  // v <- keep v - mix g before the Euler step
                 if (P > 0.0) {
-                    const double fn = gb.norm();
-                    if (fn > 0.0) vb = (1.0 - s.alpha) * vb - (s.alpha * vb.norm() / fn) * gb;
+                    if (gg > 0.0) {
+                        keep = 1.0 - s.alpha;
+                        mix = s.alpha * std::sqrt(vv) / std::sqrt(gg);
+                    }
                     if (s.nPos > prm.nMin) {
                         s.dt = std::min(s.dt * prm.fInc, dtMax);
                         s.alpha *= prm.fAlpha;
                     }
                     ++s.nPos;
                 } else {
-                    vb.setZero();
+                    keep = 0.0;  // v = 0
                     s.dt *= prm.fDec;
                     s.alpha = prm.alpha0;
                     s.nPos = 0;
                 }
-                // semi-implicit Euler: v += F dt / m, x += v dt
-                vb -= (s.dt / bl.mass) * gb;
-                if (std::isfinite(bl.vmax)) vb = vb.cwiseMax(-bl.vmax).cwiseMin(bl.vmax);
-                x.segment(bl.offset, bl.size) += s.dt * vb;
+                const double kick = s.dt / bl.mass, dt = s.dt, cap = bl.vmax;
+                const bool capped = std::isfinite(cap);
+                auto xb = x.segment(bl.offset, bl.size);
+                for (Index i = 0; i < bl.size; ++i) {
+                    double vi = (keep * vb[i] - mix * gb[i]) - kick * gb[i];
+                    if (capped) vi = std::clamp(vi, -cap, cap);
+                    vb[i] = vi;
+                    xb[i] += dt * vi;
+                }
             } else {
+                const double P = -gb.dot(vb);  // F . v with F = -g
                 if (P > 0.0) {
                     ++s.nPos;
                     s.nNeg = 0;

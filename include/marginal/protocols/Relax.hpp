@@ -25,7 +25,10 @@ struct RelaxOptions {
     /// (above the leapfrog stability limit 2 / omega_max ~ 0.6 of unit-mass harmonic disks
     /// FIRE keeps resetting; measured 27x fewer iterations, docs/theory-minimization.md).
     FireParams fire{.dtMaxFactor = 5.0};
-    bool newton = true;             ///< finish with Newton steps
+    /// Finish with Newton steps (sparse Hessian + Cholesky). Off by default: since the
+    /// FIRE step got ~2.5x cheaper (half neighbour list) FIRE alone is faster in every
+    /// measured case (docs/bench-fire.md).
+    bool newton = false;
     double newtonSwitch = 1e-2;     ///< first switch to Newton at max |force| < newtonSwitch * p (then 100x lower)
     int newtonMaxSteps = 30;
     double skin = 0.3;              ///< Verlet skin

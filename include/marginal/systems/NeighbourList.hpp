@@ -1,15 +1,20 @@
 // Verlet neighbour list built with cell lists, valid for any cell shape and for
 // polydisperse radii (SPEC 3, "contact detection").
 //
-// Pair (i, j) is listed when |r_ij| < R_i + R_j + skin. The list is *full* (each pair
-// appears in the rows of both particles): force and energy loops then write only to the
-// row's own particle, which parallelises without atomics and gives bit-identical results
-// for any number of threads.
+// Pair (i, j) is listed when |r_ij| < R_i + R_j + skin. The list is a *half* list: each
+// pair once, i < j, sorted by (i, j), in structure-of-arrays form, so the force loop
+// computes each pair once over contiguous arrays. For the forces it also keeps, per
+// particle i, the pairs (k, i) with k < i (ascending k): the force on i is then
+//     f_i = sum_{pairs (k, i)} c_(k,i) - sum_{pairs (i, j)} c_(i,j),
+// with c the pair force vector, always summed in this one order. Loops over pairs (in
+// fixed chunks) and over particles parallelise without atomics, and results are
+// bit-identical for any number of threads.
 //
 // Binning is done in fractional coordinates: along lattice direction a the cell is cut
 // into n_a = floor(w_a / (2 R_max + skin)) bins, w_a the perpendicular width, so two
 // particles closer than the largest cutoff always sit in neighbouring bins, tilted cell
-// or not. Building is O(N).
+// or not. Building is O(N). The periodic image of a candidate follows from the wrap of
+// its bin (no rounding per candidate) where a direction has three or more bins.
 //
 // Rebuild criterion: with A = h h_build^-1 (the affine part of the cell change since the
 // build) and d_i = x_i - A x_i,build, a pair that was farther than r_c + skin is now
@@ -17,7 +22,7 @@
 // rebuilt only when some particle has moved more than (about) half the skin, or the cell
 // changed enough.
 //
-// Each entry also keeps its periodic image: the lattice vector n (integer coordinates)
+// Each pair also keeps its periodic image: the lattice vector n (integer coordinates)
 // with r_ij = x_j - x_i + h n the minimum image at the build. While the list is valid an
 // overlapping pair keeps that image (any other image is farther than the cutoff, because
 // the interaction range is below half the cell width), so the force loop adds the cached
@@ -25,7 +30,14 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
+#include <cstdint>
+#include <numeric>
 #include <vector>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "marginal/core/Cell.hpp"
 
@@ -34,6 +46,8 @@ namespace marginal {
 template <int D>
 class NeighbourList {
 public:
+    using Int = std::int32_t;
+
     explicit NeighbourList(double skin = 0.3) : m_skin(skin) {
         MARGINAL_CHECK(skin > 0.0, "neighbour skin must be positive (got {})", skin);
     }
@@ -50,15 +64,33 @@ public:
     /// Force a rebuild now.
     void build(const Cell<D>& cell, const Points<D>& x, const VecX& radii);
 
-    /// Row i of the list: neighbours()[offsets()[i] .. offsets()[i+1]).
-    const std::vector<Index>& offsets() const { return m_offsets; }
-    const std::vector<Index>& neighbours() const { return m_neighbours; }
-    /// Per entry, the shift h n to add to x_j - x_i (h the given, current cell matrix).
-    const std::vector<Vec<D>>& shifts(const Cell<D>& cell) {
+    /// The half list: pair q = (first()[q], second()[q]), first < second, sorted.
+    Index pairCount() const { return static_cast<Index>(m_first.size()); }
+    const std::vector<Int>& first() const { return m_first; }
+    const std::vector<Int>& second() const { return m_second; }
+    /// Pairs (i, j) of particle i as first member: q in [pairBegin(i), pairBegin(i + 1)).
+    Index pairBegin(Index i) const { return m_pairStart[i]; }
+    /// Pairs (k, i) of particle i as second member, ascending k: the pair indices
+    /// inPairs()[inBegin(i) .. inBegin(i + 1)).
+    Index inBegin(Index i) const { return m_inStart[i]; }
+    const std::vector<Int>& inPairs() const { return m_inPairs; }
+    /// pairBegin / inBegin for all i (n + 1 entries each).
+    const std::vector<Index>& pairStarts() const { return m_pairStart; }
+    const std::vector<Index>& inStarts() const { return m_inStart; }
+    /// Per pair and direction a, the shift (h n)_a to add to x_j - x_i (h the given,
+    /// current cell matrix): shifts(cell)[a][q].
+    const std::array<std::vector<double>, D>& shifts(const Cell<D>& cell) {
         if (!m_shiftsValid || cell.matrix() != m_hShift) {
-            m_shifts.resize(m_images.size());
             const Mat<D> h = cell.matrix();
-            for (std::size_t q = 0; q < m_images.size(); ++q) m_shifts[q] = h * m_images[q];
+            const std::size_t np = m_first.size();
+            for (int a = 0; a < D; ++a) {
+                m_shifts[a].resize(np);
+                for (std::size_t q = 0; q < np; ++q) {
+                    double v = 0.0;
+                    for (int b = 0; b < D; ++b) v += h(a, b) * m_images[b][q];
+                    m_shifts[a][q] = v;
+                }
+            }
             m_hShift = h;
             m_shiftsValid = true;
         }
@@ -75,9 +107,13 @@ private:
         if (affine >= m_skin) return true;
         double dmax2 = 0.0;
         const Index n = x.cols();
-        for (Index i = 0; i < n; ++i) {
-            const Vec<D> d = x.col(i) - A * m_xBuild.col(i);
-            dmax2 = std::max(dmax2, d.squaredNorm());
+        if (affine == 0.0) {  // the cell of the build (fixed-cell minimization)
+            for (Index i = 0; i < n; ++i) dmax2 = std::max(dmax2, (x.col(i) - m_xBuild.col(i)).squaredNorm());
+        } else {
+            for (Index i = 0; i < n; ++i) {
+                const Vec<D> d = x.col(i) - A * m_xBuild.col(i);
+                dmax2 = std::max(dmax2, d.squaredNorm());
+            }
         }
         return 2.0 * std::sqrt(dmax2) + affine >= m_skin;
     }
@@ -87,8 +123,9 @@ private:
     double m_rcMax = 0.0;
     Points<D> m_xBuild;
     Mat<D> m_hBuildInv;
-    std::vector<Index> m_offsets, m_neighbours;
-    std::vector<Vec<D>> m_images, m_shifts;  // integer lattice coordinates n; h n for m_hShift
+    std::vector<Int> m_first, m_second, m_inPairs;
+    std::vector<Index> m_pairStart, m_inStart;
+    std::array<std::vector<double>, D> m_images, m_shifts;  // integer lattice coordinates n; h n for m_hShift
     Mat<D> m_hShift;
     bool m_shiftsValid = false;
     Index m_rebuilds = 0;
@@ -98,6 +135,7 @@ template <int D>
 void NeighbourList<D>::build(const Cell<D>& cell, const Points<D>& x, const VecX& radii) {
     const Index n = x.cols();
     MARGINAL_CHECK(radii.size() == n, "radii [{}] do not match positions [{}]", radii.size(), n);
+    MARGINAL_CHECK(n < (Index{1} << 30), "neighbour list: {} particles are too many (at most 2^30)", n);
     const double rmax = n > 0 ? radii.maxCoeff() : 0.0;
     m_rcMax = 2.0 * rmax;
     const double range = m_rcMax + m_skin;
@@ -106,20 +144,31 @@ void NeighbourList<D>::build(const Cell<D>& cell, const Points<D>& x, const VecX
                    "half the cell width {} (use more particles)",
                    range, cell.minWidth());
 
-    // Bin counts per lattice direction and the bin of every particle.
+    // Bin counts per lattice direction; wrapped fractional coordinates s (in [0, 1)) with
+    // the integer parts w (u = h^-1 x = s + w), and the bin of every particle.
     std::array<Index, D> nb{};
     Index nbins = 1;
     for (int a = 0; a < D; ++a) {
         nb[a] = std::max<Index>(1, static_cast<Index>(std::floor(cell.width(a) / range)));
         nbins *= nb[a];
     }
+    const Mat<D> h = cell.matrix();
+    const Mat<D> hinv = cell.inverse();
+    Points<D> s(D, n), w(D, n);
     std::vector<Index> binOf(n), binStart(nbins + 1, 0), binItems(n);
     std::vector<std::array<Index, D>> coord(n);
     for (Index i = 0; i < n; ++i) {
-        const Vec<D> s = cell.wrappedFractional(x.col(i));
+        const Vec<D> u = hinv * x.col(i);
         Index b = 0;
         for (int a = D - 1; a >= 0; --a) {
-            coord[i][a] = std::min<Index>(nb[a] - 1, static_cast<Index>(s[a] * nb[a]));
+            double wa = std::floor(u[a]), sa = u[a] - wa;
+            if (sa >= 1.0) {  // rounding of a tiny negative u
+                sa = 0.0;
+                wa += 1.0;
+            }
+            s(a, i) = sa;
+            w(a, i) = wa;
+            coord[i][a] = std::min<Index>(nb[a] - 1, static_cast<Index>(sa * nb[a]));
             b = b * nb[a] + coord[i][a];
         }
         binOf[i] = b;
@@ -131,65 +180,122 @@ void NeighbourList<D>::build(const Cell<D>& cell, const Points<D>& x, const VecX
         for (Index i = 0; i < n; ++i) binItems[fill[binOf[i]]++] = i;  // ascending within a bin
     }
 
-    // Distinct neighbour-bin offsets per direction (fewer than 3 bins: no duplicates).
-    std::array<std::vector<Index>, D> shifts;
+    // Distinct neighbour-bin offsets per direction (fewer than 3 bins: no duplicates, and
+    // the image is found by rounding).
+    std::array<std::vector<Index>, D> offs;
     for (int a = 0; a < D; ++a) {
-        if (nb[a] >= 3) shifts[a] = {-1, 0, 1};
-        else if (nb[a] == 2) shifts[a] = {0, 1};
-        else shifts[a] = {0};
+        if (nb[a] >= 3) offs[a] = {-1, 0, 1};
+        else if (nb[a] == 2) offs[a] = {0, 1};
+        else offs[a] = {0};
     }
 
-    auto visit = [&](Index i, auto&& emit) {
-        std::array<Index, D> k{};
-        // iterate over the Cartesian product of shifts
-        std::array<std::size_t, D> idx{};
-        while (true) {
-            Index b = 0;
-            for (int a = D - 1; a >= 0; --a) {
-                k[a] = (coord[i][a] + shifts[a][idx[a]] + nb[a]) % nb[a];
-                b = b * nb[a] + k[a];
-            }
-            for (Index q = binStart[b]; q < binStart[b + 1]; ++q) {
-                const Index j = binItems[q];
-                if (j == i) continue;
-                const Vec<D> r = cell.minimumImage(x.col(j) - x.col(i));
-                const double cut = radii[i] + radii[j] + m_skin;
-                if (r.squaredNorm() < cut * cut) emit(j);
-            }
-            int a = 0;
-            for (; a < D; ++a) {
-                if (++idx[a] < shifts[a].size()) break;
-                idx[a] = 0;
-            }
-            if (a == D) break;
-        }
+    struct Entry {
+        Int j;
+        std::array<double, D> image;
     };
-
-    m_offsets.assign(n + 1, 0);
-#pragma omp parallel for schedule(static)
-    for (Index i = 0; i < n; ++i) {
-        Index c = 0;
-        visit(i, [&](Index) { ++c; });
-        m_offsets[i + 1] = c;
-    }
-    for (Index i = 0; i < n; ++i) m_offsets[i + 1] += m_offsets[i];
-    m_neighbours.resize(m_offsets[n]);
-    m_images.resize(m_offsets[n]);
-    const Mat<D> hinv = cell.inverse();
-#pragma omp parallel for schedule(static)
-    for (Index i = 0; i < n; ++i) {
-        Index p = m_offsets[i];
-        visit(i, [&](Index j) { m_neighbours[p++] = j; });
-        std::sort(m_neighbours.begin() + m_offsets[i], m_neighbours.begin() + m_offsets[i + 1]);
-        for (Index q = m_offsets[i]; q < m_offsets[i + 1]; ++q) {
-            const Vec<D> s = hinv * (x.col(m_neighbours[q]) - x.col(i));
-            for (int a = 0; a < D; ++a) m_images[q][a] = -std::nearbyint(s[a]);
+    // Rows i (pairs with j > i) in contiguous blocks per thread, each thread its own
+    // buffer; the content of a row does not depend on the thread count.
+    std::vector<Index> rowCount(n + 1, 0);
+    std::vector<std::vector<Entry>> buffers;
+    std::vector<Index> blockBegin;
+#pragma omp parallel
+    {
+#ifdef _OPENMP
+        const int T = omp_get_num_threads(), t = omp_get_thread_num();
+#else
+        const int T = 1, t = 0;
+#endif
+#pragma omp single
+        {
+            buffers.resize(T);
+            blockBegin.resize(T + 1);
+            for (int k = 0; k <= T; ++k) blockBegin[k] = n * k / T;
         }
+        auto& buf = buffers[t];
+        buf.reserve(static_cast<std::size_t>(8 * (blockBegin[t + 1] - blockBegin[t])));
+        for (Index i = blockBegin[t]; i < blockBegin[t + 1]; ++i) {
+            const std::size_t rowStart = buf.size();
+            std::array<Index, D> k{};
+            std::array<std::size_t, D> idx{};
+            while (true) {
+                Index b = 0;
+                Vec<D> m;  // the bin's periodic image
+                for (int a = D - 1; a >= 0; --a) {
+                    Index ka = coord[i][a] + offs[a][idx[a]];
+                    m[a] = 0.0;
+                    if (ka < 0) {
+                        ka += nb[a];
+                        m[a] = -1.0;
+                    } else if (ka >= nb[a]) {
+                        ka -= nb[a];
+                        m[a] = 1.0;
+                    }
+                    k[a] = ka;
+                    b = b * nb[a] + ka;
+                }
+                for (Index q = binStart[b]; q < binStart[b + 1]; ++q) {
+                    const Index j = binItems[q];
+                    if (j <= i) continue;
+                    Vec<D> du = s.col(j) - s.col(i) + m, mj = m;
+                    for (int a = 0; a < D; ++a)
+                        if (nb[a] < 3) {
+                            const double t = std::nearbyint(du[a]);
+                            du[a] -= t;
+                            mj[a] -= t;
+                        }
+                    const Vec<D> r = h * du;
+                    const double cut = radii[i] + radii[j] + m_skin;
+                    if (r.squaredNorm() < cut * cut) {
+                        // x_j - x_i + h n = h du with du = s_j - s_i + m_j and u = s + w:
+                        // n = m_j - w_j + w_i, exact in integers
+                        Entry e{static_cast<Int>(j), {}};
+                        for (int a = 0; a < D; ++a) e.image[a] = mj[a] - w(a, j) + w(a, i);
+                        buf.push_back(e);
+                    }
+                }
+                int a = 0;
+                for (; a < D; ++a) {
+                    if (++idx[a] < offs[a].size()) break;
+                    idx[a] = 0;
+                }
+                if (a == D) break;
+            }
+            std::sort(buf.begin() + rowStart, buf.end(), [](const Entry& l, const Entry& r) { return l.j < r.j; });
+            rowCount[i + 1] = static_cast<Index>(buf.size() - rowStart);
+        }
+    }
+    m_pairStart.assign(n + 1, 0);
+    for (Index i = 0; i < n; ++i) m_pairStart[i + 1] = m_pairStart[i] + rowCount[i + 1];
+    const Index np = m_pairStart[n];
+    MARGINAL_CHECK(np < (Index{1} << 31) - 1, "neighbour list: {} pairs are too many", np);
+    m_first.resize(np);
+    m_second.resize(np);
+    for (int a = 0; a < D; ++a) m_images[a].resize(np);
+    {
+        Index q = 0;
+        for (const auto& buf : buffers)
+            for (const auto& e : buf) {
+                m_second[q] = e.j;
+                for (int a = 0; a < D; ++a) m_images[a][q] = e.image[a];
+                ++q;
+            }
+        for (Index i = 0; i < n; ++i)
+            for (Index p = m_pairStart[i]; p < m_pairStart[i + 1]; ++p) m_first[p] = static_cast<Int>(i);
+    }
+    // Pairs (k, i) per particle i, ascending k: a counting sort of the pairs by second
+    // member, stable in the pair order (which is ascending in the first member).
+    m_inStart.assign(n + 1, 0);
+    for (Index q = 0; q < np; ++q) ++m_inStart[m_second[q] + 1];
+    for (Index i = 0; i < n; ++i) m_inStart[i + 1] += m_inStart[i];
+    m_inPairs.resize(np);
+    {
+        std::vector<Index> fill(m_inStart.begin(), m_inStart.end() - 1);
+        for (Index q = 0; q < np; ++q) m_inPairs[fill[m_second[q]]++] = static_cast<Int>(q);
     }
     m_shiftsValid = false;
 
     m_xBuild = x;
-    m_hBuildInv = cell.inverse();
+    m_hBuildInv = hinv;
     m_built = true;
     ++m_rebuilds;
 }

@@ -159,37 +159,59 @@ void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering, int bloc
     std::vector<int> methods;
     if (ordering != Ordering::Metis) methods.push_back(CHOLMOD_AMD);
     if (ordering != Ordering::Amd) methods.push_back(CHOLMOD_METIS);
-    cholmod_sparse A = viewUpper(upper);
-    cholmod_factor* best = nullptr;
-    int bestMethod = CHOLMOD_AMD;
+    // Each ordering is judged on the node graph: a simplicial symbolic analysis there gives
+    // the node column counts c_k of L, and with dense b x b diagonal blocks the DOF-level L
+    // is their block expansion, whose b columns of node k hold b c_k - t entries
+    // (t = 0 .. b-1): nnz(L) = sum_k (b^2 c_k - b (b - 1) / 2) and the flops sum the squares,
+    // exactly what CHOLMOD counts on the DOF matrix. Only the chosen ordering gets the
+    // (supernodal) DOF-level analysis.
     CholeskyStats st;
+    std::vector<int> bestPerm;
+    double bestLnz = 0.0;
+    int bestMethod = CHOLMOD_AMD;
+    const int savedSupernodal = c.supernodal;
     for (int method : methods) {
-        std::vector<int> pb(nb), perm(m_n);
+        std::vector<int> pb(nb);
         const int ok = method == CHOLMOD_AMD ? cholmod_amd(&G, nullptr, 0, pb.data(), &c)
                                              : cholmod_metis(&G, nullptr, 0, 0, pb.data(), &c);
         MARGINAL_CHECK(ok && c.status >= CHOLMOD_OK, "CHOLMOD {} ordering failed (status {})", orderingName(method),
                        c.status);
-        for (Index k = 0; k < nb; ++k)
-            for (int a = 0; a < blockSize; ++a) perm[k * blockSize + a] = pb[k] * blockSize + a;
         c.nmethods = 1;
         c.method[0].ordering = CHOLMOD_GIVEN;
-        c.postorder = 1;
-        cholmod_factor* L = cholmod_analyze_p(&A, perm.data(), nullptr, 0, &c);
-        MARGINAL_CHECK(L != nullptr && c.status >= CHOLMOD_OK, "CHOLMOD analysis failed (status {}): out of memory?",
+        c.postorder = 0;
+        c.supernodal = CHOLMOD_SIMPLICIAL;
+        cholmod_factor* Ln = cholmod_analyze_p(&G, pb.data(), nullptr, 0, &c);
+        c.supernodal = savedSupernodal;
+        MARGINAL_CHECK(Ln != nullptr && c.status >= CHOLMOD_OK, "CHOLMOD analysis failed (status {}): out of memory?",
                        c.status);
-        (method == CHOLMOD_AMD ? st.flopsAmd : st.flopsMetis) = c.fl;
-        (method == CHOLMOD_AMD ? st.lnzAmd : st.lnzMetis) = c.lnz;
-        if (!best || c.lnz < st.nnzL) {
-            if (best) cholmod_free_factor(&best, &c);
-            best = L;
+        const int* cc = static_cast<const int*>(Ln->ColCount);
+        double lnz = 0.0, fl = 0.0;
+        for (Index k = 0; k < nb; ++k)
+            for (int t = 0; t < blockSize; ++t) {
+                const double col = static_cast<double>(blockSize) * cc[k] - t;
+                lnz += col;
+                fl += col * col;
+            }
+        cholmod_free_factor(&Ln, &c);
+        (method == CHOLMOD_AMD ? st.flopsAmd : st.flopsMetis) = fl;
+        (method == CHOLMOD_AMD ? st.lnzAmd : st.lnzMetis) = lnz;
+        if (bestPerm.empty() || lnz < bestLnz) {
+            bestLnz = lnz;
             bestMethod = method;
-            st.nnzL = c.lnz;
-            st.flops = c.fl;
-        } else {
-            cholmod_free_factor(&L, &c);
+            bestPerm.resize(m_n);
+            for (Index k = 0; k < nb; ++k)
+                for (int a = 0; a < blockSize; ++a) bestPerm[k * blockSize + a] = pb[k] * blockSize + a;
         }
     }
-    m_impl->L = best;
+    c.nmethods = 1;
+    c.method[0].ordering = CHOLMOD_GIVEN;
+    c.postorder = 1;
+    cholmod_sparse A = viewUpper(upper);
+    m_impl->L = cholmod_analyze_p(&A, bestPerm.data(), nullptr, 0, &c);
+    MARGINAL_CHECK(m_impl->L != nullptr && c.status >= CHOLMOD_OK, "CHOLMOD analysis failed (status {}): out of memory?",
+                   c.status);
+    st.nnzL = c.lnz;
+    st.flops = c.fl;
     st.ordering = orderingName(bestMethod);
     st.method = m_kind == Kind::Cholesky ? "supernodal LL^T" : "simplicial LDL^T";
     st.blockSize = blockSize;

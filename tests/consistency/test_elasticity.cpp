@@ -111,6 +111,8 @@ TEST(Elasticity, CholeskyTriesAmdAndMetisAndKeepsTheSmallerFactor) {
     EXPECT_EQ(s.nnzL, std::min(s.lnzAmd, s.lnzMetis));
     EXPECT_EQ(s.ordering, s.lnzAmd <= s.lnzMetis ? "amd" : "metis");
     EXPECT_EQ(s.blockSize, 2) << "orderings on the node graph";
+    // the counts judged on the node graph are CHOLMOD's own on the DOF matrix
+    EXPECT_EQ(s.flops, s.ordering == "amd" ? s.flopsAmd : s.flopsMetis);
     // each ordering alone gives the same moduli
     for (auto o : {SparseCholesky::Ordering::Amd, SparseCholesky::Ordering::Metis}) {
         ElasticityOptions opt;
@@ -272,6 +274,7 @@ TEST(ElasticitySlow, SchurComplementEqualsFiniteStrain) {
         }
     RelaxOptions ro;
     ro.forceTol = 1e-13;
+    ro.newton = true;
     relaxFixedCell(p, ro);
     RecordProperty("prepare_seconds", std::to_string(elapsed()));
     const auto r = elasticity<2>(termsOf(p));

@@ -6,7 +6,7 @@ soft-disk packing at fixed cell to max |force component| < tol with classic FIRE
 same parameters. This driver
   1. writes the start once, as marginal text and as a LAMMPS data file (marginal export);
   2. checks that LAMMPS's nm/cut stand-in gives marginal's energy and max force at the start;
-  3. runs `marginal relax` (default: FIRE + Newton polish; and --no-newton) and LAMMPS
+  3. runs `marginal relax` (--no-newton: FIRE alone, the default; --newton: FIRE + Newton polish) and LAMMPS
      (gran/hooke, optionally nm/cut), each as a child process timed for wall and CPU seconds;
   4. re-reads LAMMPS's final configuration with `marginal info`, so both end states are judged
      by the same code (energy, max |force component| < tol);
@@ -132,8 +132,8 @@ def main():
                     help="comma list of OMP_NUM_THREADS for marginal, a trailing p adding OMP_WAIT_POLICY=passive "
                          "(e.g. 1,2,2p; default 1)")
     ap.add_argument("--variants", default="newton,no-newton",
-                    help="marginal variants: comma list of newton (FIRE + Newton polish, the default of "
-                         "relax), no-newton (classic FIRE only), fire2 (--fire2 --no-newton)")
+                    help="marginal variants: comma list of newton (--newton: FIRE + Newton polish), no-newton "
+                         "(classic FIRE only, the default of relax), fire2 (--fire2 --no-newton)")
     ap.add_argument("--lammps-pairs", default="hooke", help="comma list of hooke, nm (default hooke)")
     ap.add_argument("--lammps-fire", default="classic",
                     help="comma list of LAMMPS FIRE flavours: classic (as marginal's default), fire2 "
@@ -177,7 +177,7 @@ def main():
             env["OMP_WAIT_POLICY"] = "passive"
         for variant in filter(None, a.variants.split(",")):
             tag = f"{variant}-t{spec}"
-            extra = {"newton": [], "no-newton": ["--no-newton"], "fire2": ["--fire2", "--no-newton"]}[variant]
+            extra = {"newton": ["--newton"], "no-newton": ["--no-newton"], "fire2": ["--fire2", "--no-newton"]}[variant]
             j, wall, cpu = marginal_json(a.marginal, ["relax", "init.txt", "-o", f"marginal-{tag}.h5",
                                                       "--tol", str(a.tol)] + extra, wd, env, f"marginal-{tag}.log")
             chk, _, _ = marginal_json(a.marginal, ["info", f"marginal-{tag}.h5"], wd)

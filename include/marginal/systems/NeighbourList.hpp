@@ -2,9 +2,12 @@
 // polydisperse radii (SPEC 3, "contact detection").
 //
 // Pair (i, j) is listed when |r_ij| < R_i + R_j + skin. The list is a *half* list: each
-// pair once, i < j, sorted by (i, j), in structure-of-arrays form, so the force loop
-// computes each pair once over contiguous arrays. For the forces it also keeps, per
-// particle i, the pairs (k, i) with k < i (ascending k): the force on i is then
+// pair once, i < j, in structure-of-arrays form, so the force loop computes each pair
+// once over contiguous arrays. Rows (the pairs (i, j > i) of one particle i, ascending j)
+// follow the spatial order of the bins (order(): particles bin by bin), so consecutive
+// pairs touch nearby particles and the position gathers hit the cache even when the
+// particle numbering is spatially random. For the forces it also keeps, per particle, the
+// pairs (k, i) with k < i (in list order): the force on i is then
 //     f_i = sum_{pairs (k, i)} c_(k,i) - sum_{pairs (i, j)} c_(i,j),
 // with c the pair force vector, always summed in this one order. Loops over pairs (in
 // fixed chunks) and over particles parallelise without atomics, and results are
@@ -64,19 +67,18 @@ public:
     /// Force a rebuild now.
     void build(const Cell<D>& cell, const Points<D>& x, const VecX& radii);
 
-    /// The half list: pair q = (first()[q], second()[q]), first < second, sorted.
+    /// The half list: pair q = (first()[q], second()[q]), first < second.
     Index pairCount() const { return static_cast<Index>(m_first.size()); }
     const std::vector<Int>& first() const { return m_first; }
     const std::vector<Int>& second() const { return m_second; }
-    /// Pairs (i, j) of particle i as first member: q in [pairBegin(i), pairBegin(i + 1)).
-    Index pairBegin(Index i) const { return m_pairStart[i]; }
-    /// Pairs (k, i) of particle i as second member, ascending k: the pair indices
-    /// inPairs()[inBegin(i) .. inBegin(i + 1)).
-    Index inBegin(Index i) const { return m_inStart[i]; }
-    const std::vector<Int>& inPairs() const { return m_inPairs; }
-    /// pairBegin / inBegin for all i (n + 1 entries each).
+    /// The particles in the list's (spatial) order: row s belongs to particle order()[s].
+    const std::vector<Int>& order() const { return m_order; }
+    /// Row s: the pairs (i, j) of particle i = order()[s] as first member, q in
+    /// [pairStarts()[s], pairStarts()[s + 1]); its pairs (k, i) as second member, the
+    /// pair indices inPairs()[inStarts()[s] .. inStarts()[s + 1]) (ascending q).
     const std::vector<Index>& pairStarts() const { return m_pairStart; }
     const std::vector<Index>& inStarts() const { return m_inStart; }
+    const std::vector<Int>& inPairs() const { return m_inPairs; }
     /// Per pair and direction a, the shift (h n)_a to add to x_j - x_i (h the given,
     /// current cell matrix): shifts(cell)[a][q].
     const std::array<std::vector<double>, D>& shifts(const Cell<D>& cell) {
@@ -123,7 +125,7 @@ private:
     double m_rcMax = 0.0;
     Points<D> m_xBuild;
     Mat<D> m_hBuildInv;
-    std::vector<Int> m_first, m_second, m_inPairs;
+    std::vector<Int> m_first, m_second, m_inPairs, m_order;
     std::vector<Index> m_pairStart, m_inStart;
     std::array<std::vector<double>, D> m_images, m_shifts;  // integer lattice coordinates n; h n for m_hShift
     Mat<D> m_hShift;
@@ -193,8 +195,9 @@ void NeighbourList<D>::build(const Cell<D>& cell, const Points<D>& x, const VecX
         Int j;
         std::array<double, D> image;
     };
-    // Rows i (pairs with j > i) in contiguous blocks per thread, each thread its own
-    // buffer; the content of a row does not depend on the thread count.
+    // Rows (pairs (i, j > i) of particle i = binItems[s]) in contiguous blocks of s per
+    // thread, each thread its own buffer; the content of a row does not depend on the
+    // thread count.
     std::vector<Index> rowCount(n + 1, 0);
     std::vector<std::vector<Entry>> buffers;
     std::vector<Index> blockBegin;
@@ -213,7 +216,8 @@ void NeighbourList<D>::build(const Cell<D>& cell, const Points<D>& x, const VecX
         }
         auto& buf = buffers[t];
         buf.reserve(static_cast<std::size_t>(8 * (blockBegin[t + 1] - blockBegin[t])));
-        for (Index i = blockBegin[t]; i < blockBegin[t + 1]; ++i) {
+        for (Index row = blockBegin[t]; row < blockBegin[t + 1]; ++row) {
+            const Index i = binItems[row];
             const std::size_t rowStart = buf.size();
             std::array<Index, D> k{};
             std::array<std::size_t, D> idx{};
@@ -261,7 +265,7 @@ void NeighbourList<D>::build(const Cell<D>& cell, const Points<D>& x, const VecX
                 if (a == D) break;
             }
             std::sort(buf.begin() + rowStart, buf.end(), [](const Entry& l, const Entry& r) { return l.j < r.j; });
-            rowCount[i + 1] = static_cast<Index>(buf.size() - rowStart);
+            rowCount[row + 1] = static_cast<Index>(buf.size() - rowStart);
         }
     }
     m_pairStart.assign(n + 1, 0);
@@ -279,18 +283,25 @@ void NeighbourList<D>::build(const Cell<D>& cell, const Points<D>& x, const VecX
                 for (int a = 0; a < D; ++a) m_images[a][q] = e.image[a];
                 ++q;
             }
-        for (Index i = 0; i < n; ++i)
-            for (Index p = m_pairStart[i]; p < m_pairStart[i + 1]; ++p) m_first[p] = static_cast<Int>(i);
+        for (Index row = 0; row < n; ++row)
+            for (Index p = m_pairStart[row]; p < m_pairStart[row + 1]; ++p)
+                m_first[p] = static_cast<Int>(binItems[row]);
     }
-    // Pairs (k, i) per particle i, ascending k: a counting sort of the pairs by second
-    // member, stable in the pair order (which is ascending in the first member).
+    m_order.resize(n);
+    std::vector<Index> rowOf(n);
+    for (Index row = 0; row < n; ++row) {
+        m_order[row] = static_cast<Int>(binItems[row]);
+        rowOf[binItems[row]] = row;
+    }
+    // Pairs (k, i) per row of particle i, ascending q: a counting sort of the pairs by the
+    // row of their second member, stable in the pair order.
     m_inStart.assign(n + 1, 0);
-    for (Index q = 0; q < np; ++q) ++m_inStart[m_second[q] + 1];
-    for (Index i = 0; i < n; ++i) m_inStart[i + 1] += m_inStart[i];
+    for (Index q = 0; q < np; ++q) ++m_inStart[rowOf[m_second[q]] + 1];
+    for (Index row = 0; row < n; ++row) m_inStart[row + 1] += m_inStart[row];
     m_inPairs.resize(np);
     {
         std::vector<Index> fill(m_inStart.begin(), m_inStart.end() - 1);
-        for (Index q = 0; q < np; ++q) m_inPairs[fill[m_second[q]]++] = static_cast<Int>(q);
+        for (Index q = 0; q < np; ++q) m_inPairs[fill[rowOf[m_second[q]]]++] = static_cast<Int>(q);
     }
     m_shiftsValid = false;
 

@@ -3,8 +3,8 @@
 //
 // Two passes over the half neighbour list: (1) per pair, the pair force vector c = k
 // delta / |r| r (zero when the disks do not overlap), in fixed chunks of pairs with the
-// chunk's energy and virial; (2) per particle, the force as the sum of its pairs' c in
-// the list's fixed order (NeighbourList). Chunk sums are added in chunk order. Each pair
+// chunk's energy and virial; (2) per particle (in the list's spatial row order), the
+// force as the sum of its pairs' c in the list's fixed order (NeighbourList). Chunk sums are added in chunk order. Each pair
 // is computed once, and results are bit-identical for any thread count.
 #pragma once
 
@@ -103,13 +103,15 @@ public:
                 for (int a = 0; a < D; ++a) cp[a] = m_c[a].data();
                 const Index* inStart = m_list.inStarts().data();
                 const Index* pairStart = m_list.pairStarts().data();
+                const auto* order = m_list.order().data();
 #pragma omp for schedule(static)
-                for (Index i = 0; i < n; ++i) {
+                for (Index row = 0; row < n; ++row) {
                     std::array<double, D> f{};
-                    for (Index t = inStart[i]; t < inStart[i + 1]; ++t)
+                    for (Index t = inStart[row]; t < inStart[row + 1]; ++t)
                         for (int a = 0; a < D; ++a) f[a] += cp[a][in[t]];
-                    for (Index q = pairStart[i]; q < pairStart[i + 1]; ++q)
+                    for (Index q = pairStart[row]; q < pairStart[row + 1]; ++q)
                         for (int a = 0; a < D; ++a) f[a] -= cp[a][q];
+                    const Index i = order[row];
                     for (int a = 0; a < D; ++a) fd[D * i + a] = f[a];
                 }
             }
@@ -145,6 +147,9 @@ public:
             const double R = p.radii[i] + p.radii[j];
             if (r.squaredNorm() < R * R) out.push_back({i, j, r, R, m_contact.k});
         }
+        std::sort(out.begin(), out.end(), [](const PairContact<D>& a, const PairContact<D>& b) {
+            return a.i != b.i ? a.i < b.i : a.j < b.j;
+        });
         return out;
     }
 

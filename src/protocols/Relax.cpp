@@ -488,6 +488,16 @@ RelaxReport relaxToPressure(Packing<D>& p, const PressureOptions& po, const Rela
             if (side == 1 && loPhi > 0) loP = po.target - 0.5 * (po.target - loP);
             hiPhi = phi; hiP = pr; side = 1;
         }
+        // p(phi) is history dependent near jamming: a decompression that unjams the packing
+        // and the recompression that follows can leave it with a much lower pressure at the
+        // bracket's upper end than it had there before. The Illinois steps then crowd into
+        // that stale end without ever reaching the target; once the bracket has collapsed,
+        // the stale end is dropped and the secant compression goes on from the current state.
+        if (loPhi > 0 && hiPhi > 0 && hiPhi - loPhi < 1e-7 * hiPhi) {
+            if (debugNewton()) fmt::print(stderr, "relax: bracket collapsed at phi {:.8f}: dropping its upper end\n", hiPhi);
+            hiPhi = -1;
+            side = 0;
+        }
         double next;
         if (loPhi > 0 && hiPhi > 0) {
             // secant inside the bracket (Illinois regula falsi), kept away from the ends
@@ -514,6 +524,9 @@ RelaxReport relaxToPressure(Packing<D>& p, const PressureOptions& po, const Rela
         rep.newtonSteps += r.newtonSteps;
         pr = r.pressure;
         ++rep.volumeSteps;
+        if (debugNewton())
+            fmt::print(stderr, "relax: volume step {}: phi {:.8f} -> pressure {:.6e} (bracket {:.8f} .. {:.8f})\n", step,
+                       phi, pr, loPhi, hiPhi);
     }
     fillReport(rep, p, model);
     rep.stages = landed ? "fire+volume-steps+newton" : "fire+volume-steps";

@@ -8,9 +8,12 @@
 //  - stress control reaches the target pressure within the relative tolerance (default
 //    1e-3) on both routes (cell degrees of freedom, and affine volume steps), with the
 //    forces balanced, and the shear-stress target q_t of the cell route is met.
+#include <filesystem>
+
 #include <gtest/gtest.h>
 
 #include "marginal/minimize/Fire.hpp"
+#include "marginal/io/SystemFile.hpp"
 #include "marginal/protocols/Relax.hpp"
 
 using namespace marginal;
@@ -244,4 +247,20 @@ TEST(Relax, RejectsImpossibleParameters) {
     EXPECT_THROW(randomBidisperse<2>(1, 0.8, 1), Error);
     EXPECT_THROW(randomBidisperse<2>(10, 0.0, 1), Error);
     EXPECT_THROW(randomBidisperse<2>(10, -0.5, 1), Error);
+}
+
+// Regression (rheology validation, seed 8): decompressing this N = 1024 packing from
+// p = 1e-3 towards 1e-4, one volume step unjams it, and recompressed to the bracket's
+// upper end it keeps p ~ 1e-9; the Illinois steps then crowded into that stale end until
+// the 200-step cap. The route must drop a collapsed bracket and land on the target.
+TEST(RelaxSlow, VolumeStepsRecoverFromUnjammingDecompression) {
+    auto f = io::read(std::filesystem::path(MARGINAL_SOURCE_DIR) / "tests/regression/data/unjam-N1024-p1e-3.txt");
+    Packing<2> p = f.packing();
+    PressureOptions po;
+    po.target = 1e-4;
+    const auto rep = relaxToPressure<2>(p, po, RelaxOptions{});
+    PackingState<2> s;
+    EXPECT_LT(maxForce<2>(p, &s), 1e-10);
+    EXPECT_LE(std::abs(s.pressure() - po.target), po.relTol * po.target) << "p = " << s.pressure();
+    EXPECT_GT(rep.volumeSteps, 7) << "the start no longer unjams on the way down: the case is not exercised";
 }

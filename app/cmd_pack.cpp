@@ -53,7 +53,7 @@ RelaxOptions relaxOptions(const RelaxArgs& a, const std::string& label) {
     o.forceTol = a.tol;
     o.fire.fire2 = a.fire2;
     o.fire.maxIterations = a.maxIter;
-    o.newton = a.newton && !a.noNewton;
+    o.newton = a.newton;  // --newton excludes --no-newton (the default)
     o.progress = fireProgress(label);
     o.fire.dtMaxFactor = a.dtMax / o.fire.dt0;
     return o;
@@ -71,7 +71,7 @@ int finish(io::SystemFile& f, const RelaxReport& rep, double seconds, const Rela
     parameters["code_version"] = kVersion;
     parameters["tol"] = a.tol;
     parameters["fire2"] = a.fire2;
-    parameters["newton"] = a.newton && !a.noNewton;
+    parameters["newton"] = a.newton;
     parameters["dt_max"] = a.dtMax;
     f.parameters = parameters;
     f.results = report;

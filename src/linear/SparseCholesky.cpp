@@ -203,20 +203,14 @@ void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering, int bloc
                 for (int a = 0; a < blockSize; ++a) bestPerm[k * blockSize + a] = pb[k] * blockSize + a;
         }
     }
-    c.nmethods = 1;
-    c.method[0].ordering = CHOLMOD_GIVEN;
-    c.postorder = 1;
-    cholmod_sparse A = viewUpper(upper);
-    m_impl->L = cholmod_analyze_p(&A, bestPerm.data(), nullptr, 0, &c);
-    MARGINAL_CHECK(m_impl->L != nullptr && c.status >= CHOLMOD_OK, "CHOLMOD analysis failed (status {}): out of memory?",
-                   c.status);
-    st.nnzL = c.lnz;
-    st.flops = c.fl;
-    st.ordering = orderingName(bestMethod);
-    st.method = m_kind == Kind::Cholesky ? "supernodal LL^T" : "simplicial LDL^T";
-    st.blockSize = blockSize;
-    st.analyzeSeconds = now() - t0;
-    m_stats = st;
+    analyze(upper, bestPerm);  // the DOF-level analysis (fills flops, nnzL and method)
+    m_stats.flopsAmd = st.flopsAmd;
+    m_stats.flopsMetis = st.flopsMetis;
+    m_stats.lnzAmd = st.lnzAmd;
+    m_stats.lnzMetis = st.lnzMetis;
+    m_stats.ordering = orderingName(bestMethod);
+    m_stats.blockSize = blockSize;
+    m_stats.analyzeSeconds = now() - t0;
 }
 
 void SparseCholesky::analyze(const SparseMat& upper, const std::vector<int>& permutation) {

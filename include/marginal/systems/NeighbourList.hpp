@@ -35,7 +35,6 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
-#include <numeric>
 #include <vector>
 
 #ifdef _OPENMP
@@ -219,7 +218,6 @@ void NeighbourList<D>::build(const Cell<D>& cell, const Points<D>& x, const VecX
         for (Index row = blockBegin[t]; row < blockBegin[t + 1]; ++row) {
             const Index i = binItems[row];
             const std::size_t rowStart = buf.size();
-            std::array<Index, D> k{};
             std::array<std::size_t, D> idx{};
             while (true) {
                 Index b = 0;
@@ -234,7 +232,6 @@ void NeighbourList<D>::build(const Cell<D>& cell, const Points<D>& x, const VecX
                         ka -= nb[a];
                         m[a] = 1.0;
                     }
-                    k[a] = ka;
                     b = b * nb[a] + ka;
                 }
                 for (Index q = binStart[b]; q < binStart[b + 1]; ++q) {
@@ -283,15 +280,13 @@ void NeighbourList<D>::build(const Cell<D>& cell, const Points<D>& x, const VecX
                 for (int a = 0; a < D; ++a) m_images[a][q] = e.image[a];
                 ++q;
             }
-        for (Index row = 0; row < n; ++row)
-            for (Index p = m_pairStart[row]; p < m_pairStart[row + 1]; ++p)
-                m_first[p] = static_cast<Int>(binItems[row]);
     }
     m_order.resize(n);
     std::vector<Index> rowOf(n);
     for (Index row = 0; row < n; ++row) {
         m_order[row] = static_cast<Int>(binItems[row]);
         rowOf[binItems[row]] = row;
+        for (Index p = m_pairStart[row]; p < m_pairStart[row + 1]; ++p) m_first[p] = m_order[row];
     }
     // Pairs (k, i) per row of particle i, ascending q: a counting sort of the pairs by the
     // row of their second member, stable in the pair order.

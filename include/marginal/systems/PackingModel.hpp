@@ -4,8 +4,9 @@
 // Two passes over the half neighbour list: (1) per pair, the pair force vector c = k
 // delta / |r| r (zero when the disks do not overlap), in fixed chunks of pairs with the
 // chunk's energy and virial; (2) per particle (in the list's spatial row order), the
-// force as the sum of its pairs' c in the list's fixed order (NeighbourList). Chunk sums are added in chunk order. Each pair
-// is computed once, and results are bit-identical for any thread count.
+// force as the sum of its pairs' c in the list's fixed order (NeighbourList). Chunk sums
+// are added in chunk order. Each pair is computed once, and results are bit-identical
+// for any thread count.
 #pragma once
 
 #include <algorithm>
@@ -51,6 +52,14 @@ public:
         const auto* in = m_list.inPairs().data();
         const double* xd = x.data();
         const double* rad = radii.data();
+        // raw pointers: stores through m_c[a][q] could otherwise alias the vectors' own
+        // members and keep the compiler from holding the sums in registers
+        std::array<double*, D> cp;
+        std::array<const double*, D> sp;
+        for (int a = 0; a < D; ++a) {
+            cp[a] = m_c[a].data();
+            sp[a] = shift[a].data();
+        }
         const double k = m_contact.k;
         // NOTE: threads only pay above a few thousand particles (per-step work ~ 10 us per
         // 1000 particles); below that the fork/join cost dominates.
@@ -59,14 +68,6 @@ public:
 #pragma omp for schedule(static)
             for (Index ch = 0; ch < nChunks; ++ch) {
                 const Index q0 = ch * kChunk, q1 = std::min(np, q0 + kChunk);
-                // raw pointers and scalar sums in registers: stores through m_c could
-                // otherwise alias the vectors' own members
-                std::array<double*, D> cp;
-                std::array<const double*, D> sp;
-                for (int a = 0; a < D; ++a) {
-                    cp[a] = m_c[a].data();
-                    sp[a] = shift[a].data();
-                }
                 double deltaSq = 0.0;
                 std::array<double, D * D> vir{};
                 for (Index q = q0; q < q1; ++q) {
@@ -99,8 +100,6 @@ public:
             }
             if (forces) {
                 double* fd = forces->data();
-                std::array<const double*, D> cp;
-                for (int a = 0; a < D; ++a) cp[a] = m_c[a].data();
                 const Index* inStart = m_list.inStarts().data();
                 const Index* pairStart = m_list.pairStarts().data();
                 const auto* order = m_list.order().data();

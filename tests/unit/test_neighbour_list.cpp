@@ -113,10 +113,15 @@ TEST(NeighbourList, RejectsCellSmallerThanInteractionRange) {
 }
 
 // Results do not depend on the number of OpenMP threads (deterministic reductions).
+// One thread scatters each pair force to both particles, several threads store the pair
+// forces and gather them per particle: the same additions in the same order. The system is
+// above the model's threshold for threads, so the second route is really taken.
 TEST(NeighbourList, ForcesBitIdenticalForAnyThreadCount) {
     Mat<2> h;
-    h << 15.0, 3.0, 0.0, 15.0;
-    Packing<2> p = bidisperse(h, 300, 26);
+    h << 60.0, 9.0, 0.0, 60.0;
+    const Index n = 3200;
+    ASSERT_GE(n, PackingModel<2>::kParallelThreshold);
+    Packing<2> p = bidisperse(h, n, 26);
     Points<2> f1, f2;
     PackingState<2> s1, s2;
     {
@@ -137,4 +142,5 @@ TEST(NeighbourList, ForcesBitIdenticalForAnyThreadCount) {
     EXPECT_EQ(s1.energy, s2.energy);
     EXPECT_TRUE(s1.stress == s2.stress);
     EXPECT_TRUE(f1 == f2);
+    EXPECT_GT(f1.cwiseAbs().maxCoeff(), 0.1);  // overlapping: the forces are not trivially equal
 }

@@ -2,16 +2,17 @@
 // polydisperse radii (SPEC 3, "contact detection").
 //
 // Pair (i, j) is listed when |r_ij| < R_i + R_j + skin. The list is a *half* list: each
-// pair once, i < j, in structure-of-arrays form, so the force loop computes each pair
-// once over contiguous arrays. Rows (the pairs (i, j > i) of one particle i, ascending j)
-// follow the spatial order of the bins (order(): particles bin by bin), so consecutive
+// pair once, in structure-of-arrays form, so the force loop computes each pair once over
+// contiguous arrays. Rows (the pairs (i, j) listed with particle i first) follow the
+// spatial order of the bins (order(): particles bin by bin), so consecutive
 // pairs touch nearby particles and the position gathers hit the cache even when the
 // particle numbering is spatially random. For the forces it also keeps, per particle, the
-// pairs (k, i) with k < i (in list order): the force on i is then
-//     f_i = sum_{pairs (k, i)} c_(k,i) - sum_{pairs (i, j)} c_(i,j),
-// with c the pair force vector, always summed in this one order. Loops over pairs (in
-// fixed chunks) and over particles parallelise without atomics, and results are
-// bit-identical for any number of threads.
+// pairs (k, i) with k < i (in list order), so that all pairs of a particle can be visited
+// in ascending pair order q: the force on i is then the sum, over its pairs in ascending
+// q, of -c_(i,j) or +c_(k,i), c the pair force vector. A serial loop over pairs that adds
+// each c to both members (a scatter) visits every particle's pairs in exactly this order,
+// so the scatter (one thread) and the per-particle gather after a pair pass (several
+// threads, no atomics) give bit-identical results.
 //
 // Binning is done in fractional coordinates: along lattice direction a the cell is cut
 // into n_a = floor(w_a / (2 R_max + skin)) bins, w_a the perpendicular width, so two
@@ -55,7 +56,10 @@ public:
     }
 
     /// Rebuild if needed; returns true when a rebuild happened.
-    bool update(const Cell<D>& cell, const Points<D>& x, const VecX& radii) {
+    /// Positions [D, N] as a matrix or a map of a flat DOF vector (no copy).
+    using PointsRef = Eigen::Ref<const Points<D>>;
+
+    bool update(const Cell<D>& cell, const PointsRef& x, const VecX& radii) {
         if (!m_built || x.cols() != m_xBuild.cols() || needsRebuild(cell, x)) {
             build(cell, x, radii);
             return true;
@@ -64,9 +68,10 @@ public:
     }
 
     /// Force a rebuild now.
-    void build(const Cell<D>& cell, const Points<D>& x, const VecX& radii);
+    void build(const Cell<D>& cell, const PointsRef& x, const VecX& radii);
 
-    /// The half list: pair q = (first()[q], second()[q]), first < second.
+    /// The half list: pair q = (first()[q], second()[q]), each pair once, in either
+    /// order of the indices.
     Index pairCount() const { return static_cast<Index>(m_first.size()); }
     const std::vector<Int>& first() const { return m_first; }
     const std::vector<Int>& second() const { return m_second; }
@@ -74,7 +79,9 @@ public:
     const std::vector<Int>& order() const { return m_order; }
     /// Row s: the pairs (i, j) of particle i = order()[s] as first member, q in
     /// [pairStarts()[s], pairStarts()[s + 1]); its pairs (k, i) as second member, the
-    /// pair indices inPairs()[inStarts()[s] .. inStarts()[s + 1]) (ascending q).
+    /// pair indices inPairs()[inStarts()[s] .. inStarts()[s + 1]) (ascending q). All
+    /// pairs of particle i in ascending q: the in-pairs below pairStarts()[s], the row's
+    /// own range, then the remaining in-pairs.
     const std::vector<Index>& pairStarts() const { return m_pairStart; }
     const std::vector<Index>& inStarts() const { return m_inStart; }
     const std::vector<Int>& inPairs() const { return m_inPairs; }
@@ -102,7 +109,7 @@ public:
     void invalidate() { m_built = false; }
 
 private:
-    bool needsRebuild(const Cell<D>& cell, const Points<D>& x) const {
+    bool needsRebuild(const Cell<D>& cell, const PointsRef& x) const {
         const Mat<D> A = cell.matrix() * m_hBuildInv;
         const double affine = (A - Mat<D>::Identity()).norm() * (m_rcMax + m_skin);
         if (affine >= m_skin) return true;
@@ -133,7 +140,7 @@ private:
 };
 
 template <int D>
-void NeighbourList<D>::build(const Cell<D>& cell, const Points<D>& x, const VecX& radii) {
+void NeighbourList<D>::build(const Cell<D>& cell, const PointsRef& x, const VecX& radii) {
     const Index n = x.cols();
     MARGINAL_CHECK(radii.size() == n, "radii [{}] do not match positions [{}]", radii.size(), n);
     MARGINAL_CHECK(n < (Index{1} << 30), "neighbour list: {} particles are too many (at most 2^30)", n);
@@ -181,22 +188,54 @@ void NeighbourList<D>::build(const Cell<D>& cell, const Points<D>& x, const VecX
         for (Index i = 0; i < n; ++i) binItems[fill[binOf[i]]++] = i;  // ascending within a bin
     }
 
-    // Distinct neighbour-bin offsets per direction (fewer than 3 bins: no duplicates, and
-    // the image is found by rounding).
-    std::array<std::vector<Index>, D> offs;
-    for (int a = 0; a < D; ++a) {
-        if (nb[a] >= 3) offs[a] = {-1, 0, 1};
-        else if (nb[a] == 2) offs[a] = {0, 1};
-        else offs[a] = {0};
+    // Positions (fractional, wrapped) and radii in bin order: candidates are read from
+    // contiguous memory.
+    Points<D> sb(D, n), xb(D, n), wb(D, n);
+    VecX rb(n);
+    for (Index k = 0; k < n; ++k) {
+        sb.col(k) = s.col(binItems[k]);
+        xb.col(k) = h * sb.col(k);  // Cartesian, wrapped
+        wb.col(k) = w.col(binItems[k]);
+        rb[k] = radii[binItems[k]];
+    }
+    // Every direction with three or more bins (any cell of a system of a few hundred
+    // particles or more): a half stencil, each pair of neighbouring bins visited once (the
+    // bin itself, and the offsets whose last non-zero component is +1), so that each pair
+    // is met once, from the particle whose row lists it; first() < second() does not
+    // hold then. Otherwise all distinct offsets per direction, the image found by
+    // rounding, and each pair taken from its lower index (j > i).
+    bool half = true;
+    for (int a = 0; a < D; ++a) half = half && nb[a] >= 3;
+    std::vector<std::array<Index, D>> stencil;
+    {
+        std::array<Index, D> o;
+        o.fill(-1);
+        while (true) {
+            int last = D - 1;
+            while (last >= 0 && o[last] == 0) --last;
+            bool keep = true;
+            for (int a = 0; a < D && keep; ++a) {
+                if (nb[a] == 2 && o[a] == -1) keep = false;  // one neighbour bin, not two
+                if (nb[a] == 1 && o[a] != 0) keep = false;
+            }
+            if (half && (last < 0 || o[last] != 1)) keep = false;  // the bin itself: below
+            if (keep) stencil.push_back(o);
+            int a = 0;
+            for (; a < D; ++a) {
+                if (++o[a] <= 1) break;
+                o[a] = -1;
+            }
+            if (a == D) break;
+        }
     }
 
     struct Entry {
         Int j;
         std::array<double, D> image;
     };
-    // Rows (pairs (i, j > i) of particle i = binItems[s]) in contiguous blocks of s per
-    // thread, each thread its own buffer; the content of a row does not depend on the
-    // thread count.
+    // Rows (the pairs of particle i = binItems[k] found from its row k) in contiguous
+    // blocks of k per thread, each thread its own buffer; the content of a row does not
+    // depend on the thread count.
     std::vector<Index> rowCount(n + 1, 0);
     std::vector<std::vector<Entry>> buffers;
     std::vector<Index> blockBegin;
@@ -214,16 +253,53 @@ void NeighbourList<D>::build(const Cell<D>& cell, const Points<D>& x, const VecX
             for (int k = 0; k <= T; ++k) blockBegin[k] = n * k / T;
         }
         auto& buf = buffers[t];
-        buf.reserve(static_cast<std::size_t>(8 * (blockBegin[t + 1] - blockBegin[t])));
+        buf.reserve(static_cast<std::size_t>(6 * (blockBegin[t + 1] - blockBegin[t])));
         for (Index row = blockBegin[t]; row < blockBegin[t + 1]; ++row) {
             const Index i = binItems[row];
             const std::size_t rowStart = buf.size();
-            std::array<std::size_t, D> idx{};
-            while (true) {
+            const Vec<D> si = sb.col(row), xi = xb.col(row), wi = wb.col(row);
+            const double ri = rb[row] + m_skin;
+            // candidates k in [k0, k1) of one bin, with the bin's periodic image m. A pair
+            // is x_j - x_i + h n = h du with du = s_j - s_i + m_j and u = s + w, so its
+            // image is n = m_j - w_j + w_i, exact in integers.
+            auto scan = [&](Index k0, Index k1, const Vec<D>& m) {
+                if (half) {
+                    const Vec<D> base = h * m - xi;
+                    for (Index k = k0; k < k1; ++k) {
+                        const Vec<D> r = xb.col(k) + base;
+                        const double cut = ri + rb[k];
+                        if (r.squaredNorm() < cut * cut) {
+                            Entry e{static_cast<Int>(binItems[k]), {}};
+                            for (int a = 0; a < D; ++a) e.image[a] = m[a] - wb(a, k) + wi[a];
+                            buf.push_back(e);
+                        }
+                    }
+                    return;
+                }
+                for (Index k = k0; k < k1; ++k) {
+                    Vec<D> du = sb.col(k) - si + m, mj = m;
+                    for (int a = 0; a < D; ++a)
+                        if (nb[a] < 3) {
+                            const double tr = std::nearbyint(du[a]);
+                            du[a] -= tr;
+                            mj[a] -= tr;
+                        }
+                    const Vec<D> r = h * du;
+                    const double cut = ri + rb[k];
+                    const Index j = binItems[k];
+                    if (j > i && r.squaredNorm() < cut * cut) {
+                        Entry e{static_cast<Int>(j), {}};
+                        for (int a = 0; a < D; ++a) e.image[a] = mj[a] - wb(a, k) + wi[a];
+                        buf.push_back(e);
+                    }
+                }
+            };
+            if (half) scan(row + 1, binStart[binOf[i] + 1], Vec<D>::Zero());
+            for (const auto& o : stencil) {
                 Index b = 0;
                 Vec<D> m;  // the bin's periodic image
                 for (int a = D - 1; a >= 0; --a) {
-                    Index ka = coord[i][a] + offs[a][idx[a]];
+                    Index ka = coord[i][a] + o[a];
                     m[a] = 0.0;
                     if (ka < 0) {
                         ka += nb[a];
@@ -234,34 +310,8 @@ void NeighbourList<D>::build(const Cell<D>& cell, const Points<D>& x, const VecX
                     }
                     b = b * nb[a] + ka;
                 }
-                for (Index q = binStart[b]; q < binStart[b + 1]; ++q) {
-                    const Index j = binItems[q];
-                    if (j <= i) continue;
-                    Vec<D> du = s.col(j) - s.col(i) + m, mj = m;
-                    for (int a = 0; a < D; ++a)
-                        if (nb[a] < 3) {
-                            const double t = std::nearbyint(du[a]);
-                            du[a] -= t;
-                            mj[a] -= t;
-                        }
-                    const Vec<D> r = h * du;
-                    const double cut = radii[i] + radii[j] + m_skin;
-                    if (r.squaredNorm() < cut * cut) {
-                        // x_j - x_i + h n = h du with du = s_j - s_i + m_j and u = s + w:
-                        // n = m_j - w_j + w_i, exact in integers
-                        Entry e{static_cast<Int>(j), {}};
-                        for (int a = 0; a < D; ++a) e.image[a] = mj[a] - w(a, j) + w(a, i);
-                        buf.push_back(e);
-                    }
-                }
-                int a = 0;
-                for (; a < D; ++a) {
-                    if (++idx[a] < offs[a].size()) break;
-                    idx[a] = 0;
-                }
-                if (a == D) break;
+                scan(binStart[b], binStart[b + 1], m);
             }
-            std::sort(buf.begin() + rowStart, buf.end(), [](const Entry& l, const Entry& r) { return l.j < r.j; });
             rowCount[row + 1] = static_cast<Index>(buf.size() - rowStart);
         }
     }

@@ -1,18 +1,24 @@
 // Energy, forces, stress and contacts of a soft-sphere packing (SPEC 2.1): the single
 // loop over neighbour pairs, with the HarmonicContact evaluator.
 //
-// Two passes over the half neighbour list: (1) per pair, the pair force vector c = k
-// delta / |r| r (zero when the disks do not overlap), in fixed chunks of pairs with the
-// chunk's energy and virial; (2) per particle (in the list's spatial row order), the
-// force as the sum of its pairs' c in the list's fixed order (NeighbourList). Chunk sums
-// are added in chunk order. Each pair is computed once, and results are bit-identical
-// for any thread count.
+// Per pair of the half neighbour list, the pair force vector c = k delta / |r| r (zero
+// when the disks do not overlap), in fixed chunks of pairs with the chunk's energy and
+// virial (chunk sums added in chunk order). On one thread each c is added to both
+// particles as it is computed; on several, a pair pass stores the c and a second pass
+// sums, per particle, its pairs' c in ascending pair order, the order in which the
+// one-thread scatter adds them (NeighbourList). Each pair is computed once, and results
+// are bit-identical for any thread count.
 #pragma once
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <utility>
 #include <vector>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "marginal/interactions/HarmonicContact.hpp"
 #include "marginal/systems/Contacts.hpp"
@@ -36,82 +42,141 @@ public:
     explicit PackingModel(double skin = 0.3, HarmonicContact contact = {})
         : m_list(skin), m_contact(contact) {}
 
+    using PointsRef = typename NeighbourList<D>::PointsRef;
+
     /// Energy, forces [D, N] (may be null) and stress at the given configuration.
-    PackingState<D> compute(const Cell<D>& cell, const Points<D>& x, const VecX& radii,
-                            Points<D>* forces) {
+    PackingState<D> compute(const Cell<D>& cell, const PointsRef& x, const VecX& radii, Points<D>* forces) {
+        if (!forces) return computeGradient(cell, x, radii, nullptr);
+        forces->resize(D, x.cols());
+        const auto s = computeGradient(cell, x, radii, forces->data());
+        *forces = -*forces;  // exact
+        return s;
+    }
+
+    /// Energy, gradient dU/dx (flat, D * N entries as (x0, y0, x1, ...), may be null) and
+    /// stress. x may map a flat DOF vector (no copy).
+    PackingState<D> computeGradient(const Cell<D>& cell, const PointsRef& x, const VecX& radii, double* grad) {
         m_list.update(cell, x, radii);
         const Index n = x.cols();
         const Index np = m_list.pairCount();
         const Index nChunks = (np + kChunk - 1) / kChunk;
-        for (int a = 0; a < D; ++a) m_c[a].resize(np);
         m_chunkSums.resize(nChunks);
-        if (forces) forces->resize(D, n);
         const auto& shift = m_list.shifts(cell);
         const auto* first = m_list.first().data();
         const auto* second = m_list.second().data();
-        const auto* in = m_list.inPairs().data();
         const double* xd = x.data();
         const double* rad = radii.data();
-        // raw pointers: stores through m_c[a][q] could otherwise alias the vectors' own
-        // members and keep the compiler from holding the sums in registers
-        std::array<double*, D> cp;
         std::array<const double*, D> sp;
-        for (int a = 0; a < D; ++a) {
-            cp[a] = m_c[a].data();
-            sp[a] = shift[a].data();
-        }
+        for (int a = 0; a < D; ++a) sp[a] = shift[a].data();
         const double k = m_contact.k;
-        // NOTE: threads only pay above a few thousand particles (per-step work ~ 10 us per
-        // 1000 particles); below that the fork/join cost dominates.
-#pragma omp parallel if (n >= kParallelThreshold)
-        {
-#pragma omp for schedule(static)
-            for (Index ch = 0; ch < nChunks; ++ch) {
-                const Index q0 = ch * kChunk, q1 = std::min(np, q0 + kChunk);
-                double deltaSq = 0.0;
-                std::array<double, D * D> vir{};
-                for (Index q = q0; q < q1; ++q) {
+#ifdef _OPENMP
+        const bool parallel = n >= kParallelThreshold && omp_get_max_threads() > 1;
+#else
+        const bool parallel = false;
+#endif
+        // One chunk of pairs [q0, q1), in blocks of kBlock: (1) every listed pair's
+        // separation r (the minimum image from the cached shift) and |r|^2, kept only if
+        // the disks overlap (|r| < R_i + R_j), without a branch: the slot is always
+        // written and the count advances by the test's outcome (about half of the listed
+        // pairs overlap, in no predictable order); (2) for the overlapping ones only, the
+        // element-wise square root, division and pair force vector c = k delta / |r| r
+        // (force on j from i, minus that on i), a loop without reductions that the
+        // compiler may vectorize, every element computed the same way; (3) in pair order,
+        // the chunk's sums and c added to the gradient of both particles (scatter) or
+        // stored per pair (out).
+        auto chunk = [&](Index q0, Index q1, double* scatter, double* out, ChunkSum& sum) {
+            alignas(64) std::array<std::array<double, kBlock>, D> r, c;
+            alignas(64) std::array<double, kBlock> d2, R, dsq;
+            alignas(64) std::array<Index, kBlock> qs;
+            double deltaSq = 0.0;
+            std::array<double, D * D> vir{};
+            for (Index b0 = q0; b0 < q1; b0 += kBlock) {
+                const Index b1 = std::min(q1, b0 + kBlock);
+                Index m = 0;
+                for (Index q = b0; q < b1; ++q) {
                     const Index i = first[q], j = second[q];
-                    std::array<double, D> r;
-                    double d2 = 0.0;
+                    double dd = 0.0;
                     for (int a = 0; a < D; ++a) {
-                        r[a] = xd[D * j + a] - xd[D * i + a] + sp[a][q];  // the minimum image
-                        d2 += r[a] * r[a];
+                        const double ra = xd[D * j + a] - xd[D * i + a] + sp[a][q];
+                        r[a][m] = ra;
+                        dd += ra * ra;
                     }
-                    // Branch-free: about half of the listed pairs overlap, in no predictable
-                    // order, so a test per pair costs more (mispredictions) than the
-                    // arithmetic; non-overlapping pairs contribute exact zeros.
-                    // (GCC turns std::max into a branch here; (g + |g|) / 2 is exactly
-                    // max(g, 0) and branch-free, and 1 / dist does not depend on it)
-                    const double dist = std::sqrt(d2);
-                    const double invDist = 1.0 / dist;
-                    const double gap = rad[i] + rad[j] - dist;
-                    const double delta = 0.5 * (gap + std::abs(gap));
-                    const double fmag = k * delta * invDist;  // |F_ij| / |r|
-                    deltaSq += delta * delta;
-                    for (int a = 0; a < D; ++a) {
-                        const double c = fmag * r[a];  // force on j from i (minus that on i)
-                        cp[a][q] = c;
-                        for (int b = a; b < D; ++b) vir[a * D + b] += c * r[b];
+                    const double Rij = rad[i] + rad[j];
+                    d2[m] = dd;
+                    R[m] = Rij;
+                    qs[m] = q;
+                    m += dd < Rij * Rij ? 1 : 0;
+                }
+                for (Index e = 0; e < m; ++e) {
+                    const double dist = std::sqrt(d2[e]);
+                    const double delta = R[e] - dist;  // >= 0: |r|^2 < R^2
+                    const double fmag = k * delta * (1.0 / dist);  // |F_ij| / |r|
+                    dsq[e] = delta * delta;
+                    for (int a = 0; a < D; ++a) c[a][e] = fmag * r[a][e];
+                }
+                for (Index e = 0; e < m; ++e) {
+                    deltaSq += dsq[e];
+                    for (int a = 0; a < D; ++a)
+                        for (int b = a; b < D; ++b) vir[a * D + b] += c[a][e] * r[b][e];
+                    const Index q = qs[e];
+                    if (scatter) {
+                        const Index i = first[q], j = second[q];
+                        for (int a = 0; a < D; ++a) {
+                            scatter[D * i + a] += c[a][e];
+                            scatter[D * j + a] -= c[a][e];
+                        }
+                    }
+                    if (out)
+                        for (int a = 0; a < D; ++a) out[D * q + a] = c[a][e];
+                }
+            }
+            sum.deltaSq = deltaSq;
+            sum.virial = vir;
+        };
+        if (!parallel) {
+            // One thread: each pair's c added to both members as it is computed (the
+            // scatter); the same order of additions per particle as the gather below.
+            if (grad) std::fill(grad, grad + D * n, 0.0);
+            for (Index ch = 0; ch < nChunks; ++ch)
+                chunk(ch * kChunk, std::min(np, (ch + 1) * kChunk), grad, nullptr, m_chunkSums[ch]);
+        } else {
+            // Several threads: (1) the chunks store every pair's c (zero where the disks do
+            // not overlap); (2) per particle (rows in the list's spatial order), its pairs'
+            // c in ascending q.
+            m_c.resize(static_cast<std::size_t>(D * np));
+            double* cp = m_c.data();  // raw pointer: stores through it cannot alias the sums
+#pragma omp parallel
+            {
+#pragma omp for schedule(static)
+                for (Index ch = 0; ch < nChunks; ++ch) {
+                    const Index q0 = ch * kChunk, q1 = std::min(np, q0 + kChunk);
+                    if (grad) {
+                        std::fill(cp + D * q0, cp + D * q1, 0.0);
+                        chunk(q0, q1, nullptr, cp, m_chunkSums[ch]);
+                    } else {
+                        chunk(q0, q1, nullptr, nullptr, m_chunkSums[ch]);
                     }
                 }
-                m_chunkSums[ch].deltaSq = deltaSq;
-                m_chunkSums[ch].virial = vir;
-            }
-            if (forces) {
-                double* fd = forces->data();
-                const Index* inStart = m_list.inStarts().data();
-                const Index* pairStart = m_list.pairStarts().data();
-                const auto* order = m_list.order().data();
+                if (grad) {
+                    const Index* inStart = m_list.inStarts().data();
+                    const Index* pairStart = m_list.pairStarts().data();
+                    const auto* in = m_list.inPairs().data();
+                    const auto* order = m_list.order().data();
 #pragma omp for schedule(static)
-                for (Index row = 0; row < n; ++row) {
-                    std::array<double, D> f{};
-                    for (Index t = inStart[row]; t < inStart[row + 1]; ++t)
-                        for (int a = 0; a < D; ++a) f[a] += cp[a][in[t]];
-                    for (Index q = pairStart[row]; q < pairStart[row + 1]; ++q)
-                        for (int a = 0; a < D; ++a) f[a] -= cp[a][q];
-                    const Index i = order[row];
-                    for (int a = 0; a < D; ++a) fd[D * i + a] = f[a];
+                    for (Index row = 0; row < n; ++row) {
+                        std::array<double, D> g{};
+                        const Index own0 = pairStart[row], own1 = pairStart[row + 1];
+                        Index t = inStart[row];
+                        const Index t1 = inStart[row + 1];
+                        for (; t < t1 && in[t] < own0; ++t)
+                            for (int a = 0; a < D; ++a) g[a] -= cp[D * in[t] + a];
+                        for (Index q = own0; q < own1; ++q)
+                            for (int a = 0; a < D; ++a) g[a] += cp[D * q + a];
+                        for (; t < t1; ++t)
+                            for (int a = 0; a < D; ++a) g[a] -= cp[D * in[t] + a];
+                        const Index i = order[row];
+                        for (int a = 0; a < D; ++a) grad[D * i + a] = g[a];
+                    }
                 }
             }
         }
@@ -140,9 +205,13 @@ public:
         std::vector<PairContact<D>> out;
         const auto& shift = m_list.shifts(p.cell);
         for (Index q = 0; q < m_list.pairCount(); ++q) {
-            const Index i = m_list.first()[q], j = m_list.second()[q];
+            Index i = m_list.first()[q], j = m_list.second()[q];
             Vec<D> r = p.positions.col(j) - p.positions.col(i);
             for (int a = 0; a < D; ++a) r[a] += shift[a][q];
+            if (i > j) {  // reported as (i < j), r from i to j
+                std::swap(i, j);
+                r = -r;
+            }
             const double R = p.radii[i] + p.radii[j];
             if (r.squaredNorm() < R * R) out.push_back({i, j, r, R, m_contact.k});
         }
@@ -158,11 +227,12 @@ private:
     NeighbourList<D> m_list;
     HarmonicContact m_contact;
     static constexpr Index kChunk = 4096;  // pairs per chunk of the deterministic sums
+    static constexpr Index kBlock = 256;   // pairs per block of the overlap compaction
     struct ChunkSum {
         double deltaSq = 0.0;                 // sum of delta^2
         std::array<double, D * D> virial{};   // upper triangle of sum c r^T
     };
-    std::array<std::vector<double>, D> m_c;   // pair force vectors, per direction
+    std::vector<double> m_c;                  // pair force vectors (c_q)_a at D q + a (threaded pass)
     std::vector<ChunkSum> m_chunkSums;
 };
 

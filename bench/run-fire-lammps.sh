@@ -11,6 +11,7 @@
 #   FIRE_BENCH_THREADS  marginal's OpenMP thread counts, default "1" (same core as serial LAMMPS);
 #                       "1,2p" adds 2 threads with OMP_WAIT_POLICY=passive, "2" with the default
 #                       (spinning) policy, which collapses on an oversubscribed machine
+#   FIRE_BENCH_REPEAT   timed runs per configuration, the fastest kept, default 3
 #   FIRE_BENCH_VARIANTS marginal runs, default "newton,no-newton"; add fire2 for --fire2
 #   FIRE_BENCH_FIRE     LAMMPS FIRE flavours, default "classic"; "classic,fire2" adds FIRE 2.0
 #   FIRE_BENCH_PAIRS    LAMMPS pair styles, default "hooke"; "hooke,nm" adds the nm/cut stand-in
@@ -37,7 +38,7 @@ for n in ${FIRE_BENCH_N:-4096 16384}; do
   /usr/bin/python3 "$here/lammps/fire_bench.py" --marginal "$marginal" --lmp "$lmp" --n "$n" \
     --threads "${FIRE_BENCH_THREADS:-1}" --variants "${FIRE_BENCH_VARIANTS:-newton,no-newton}" \
     --lammps-pairs "${FIRE_BENCH_PAIRS:-hooke}" --lammps-fire "${FIRE_BENCH_FIRE:-classic}" \
-    --workdir "$out/n$n" > "$out/n$n.txt"
+    --repeat "${FIRE_BENCH_REPEAT:-3}" --workdir "$out/n$n" > "$out/n$n.txt"
   files+=("$out/n$n/results.json")
 done
 echo "FIRE to max |F| < 1e-10: marginal relax vs LAMMPS min_style fire (serial); results in $out"

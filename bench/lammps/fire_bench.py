@@ -47,6 +47,17 @@ def marginal_json(marginal, args, cwd, env=None, log=None):
     return json.loads(out.strip().splitlines()[-1]), wall, cpu
 
 
+def fastest(repeat, run):
+    """Call run() (returning (result, wall, cpu)) repeat times; the call with the least wall time.
+    The runs are deterministic (same iterations, same result), only their timing scatters."""
+    best = None
+    for _ in range(max(1, repeat)):
+        r = run()
+        if best is None or r[1] < best[1]:
+            best = r
+    return best
+
+
 def lammps_cmd(lmp, infile, log, variables):
     cmd = [lmp, "-nocite", "-screen", "none", "-log", log, "-in", os.path.join(HERE, infile)]
     for k, v in variables.items():
@@ -138,6 +149,9 @@ def main():
     ap.add_argument("--lammps-fire", default="classic",
                     help="comma list of LAMMPS FIRE flavours: classic (as marginal's default), fire2 "
                          "(as marginal --fire2) (default classic)")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="timed runs per configuration, the fastest kept (default 3: the machine's timings "
+                         "scatter by 20-50 %% from run to run)")
     ap.add_argument("--workdir", required=True, help="folder for the runs and results.json")
     a = ap.parse_args()
 
@@ -178,8 +192,9 @@ def main():
         for variant in filter(None, a.variants.split(",")):
             tag = f"{variant}-t{spec}"
             extra = {"newton": ["--newton"], "no-newton": ["--no-newton"], "fire2": ["--fire2", "--no-newton"]}[variant]
-            j, wall, cpu = marginal_json(a.marginal, ["relax", "init.txt", "-o", f"marginal-{tag}.h5",
-                                                      "--tol", str(a.tol)] + extra, wd, env, f"marginal-{tag}.log")
+            j, wall, cpu = fastest(a.repeat, lambda: marginal_json(
+                a.marginal, ["relax", "init.txt", "-o", f"marginal-{tag}.h5", "--tol", str(a.tol)] + extra, wd, env,
+                f"marginal-{tag}.log"))
             chk, _, _ = marginal_json(a.marginal, ["info", f"marginal-{tag}.h5"], wd)
             res["marginal"][tag] = {
                 "threads": int(threads), "variant": variant, "iterations": j["iterations"],
@@ -195,9 +210,9 @@ def main():
         for pair in filter(None, a.lammps_pairs.split(",")):
             tag = pair if flavour == "classic" else f"{pair}-{flavour}"
             log = f"lmp-{tag}.log"
-            _, wall, cpu = run_timed(lammps_cmd(a.lmp, "in.fire", log, dict({
+            _, wall, cpu = fastest(a.repeat, lambda: run_timed(lammps_cmd(a.lmp, "in.fire", log, dict({
                 "dir": HERE, "data": "init.data", "pair": pair, "ftol": a.tol, "dump": f"lmp-{tag}.dump"},
-                **flavours[flavour])), wd)
+                **flavours[flavour])), wd))
             r = parse_lammps_log(os.path.join(wd, log))
             dump_to_marginal(os.path.join(wd, f"lmp-{tag}.dump"), os.path.join(wd, "init.txt"),
                              os.path.join(wd, f"lmp-{tag}-final.txt"))
@@ -207,6 +222,7 @@ def main():
                       "flavour": flavour, "pair": pair})
             res["lammps"][tag] = r
 
+    res["repeat"] = a.repeat
     res["load_average_end"] = os.getloadavg()
     with open(os.path.join(wd, "results.json"), "w") as f:
         json.dump(res, f, indent=1)
@@ -243,7 +259,8 @@ def report(results, tol, bw=None):
     for res in results:
         n = res["n"]
         print(f"\nN = {n}, phi = {res['phi']}, seed {res['seed']}, tol {res['tol']:g}; machine {res['cores']} cores, "
-              f"load average {res['load_average_start'][0]:.1f} -> {res['load_average_end'][0]:.1f}")
+              f"load average {res['load_average_start'][0]:.1f} -> {res['load_average_end'][0]:.1f}; "
+              f"times: the fastest of {res.get('repeat', 1)} runs each")
         s = res["start"]
         print(f"  start energy: marginal {s['energy_marginal']:.15g}, LAMMPS nm/cut {s['energy_lammps_nm']:.15g} "
               f"(rel. diff {s['energy_rel_diff']:.1e}); max |F| {s['max_force_marginal']:.15g} vs "

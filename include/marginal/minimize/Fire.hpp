@@ -15,6 +15,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -91,12 +92,29 @@ FireResult fire(Obj& obj, VecX& x, const FireParams& prm, std::vector<FireBlock>
                 // One pass for the power P = F . v (F = -g) and the two norms, one pass for
                 // mixing, the semi-implicit Euler velocity update (v += F dt / m), the cap
                 // and the position update (x += v dt).
-                double P = 0.0, gg = 0.0, vv = 0.0;
-                for (Index i = 0; i < bl.size; ++i) {
-                    P -= gb[i] * vb[i];
-                    gg += gb[i] * gb[i];
-                    vv += vb[i] * vb[i];
+                // The sums in kLanes fixed lanes (entry i in lane i mod kLanes), combined
+                // in a fixed order: independent chains of additions (one chain is bound by
+                // the latency of an addition) that the compiler may vectorize, with the same
+                // result on every machine.
+                constexpr int kLanes = 4;
+                std::array<double, kLanes> Pl{}, ggl{}, vvl{};
+                const double* gp = gb.data();
+                const double* vp = vb.data();
+                const Index whole = bl.size - bl.size % kLanes;
+                for (Index i = 0; i < whole; i += kLanes)
+                    for (int l = 0; l < kLanes; ++l) {
+                        Pl[l] -= gp[i + l] * vp[i + l];
+                        ggl[l] += gp[i + l] * gp[i + l];
+                        vvl[l] += vp[i + l] * vp[i + l];
+                    }
+                for (Index i = whole; i < bl.size; ++i) {
+                    Pl[i - whole] -= gp[i] * vp[i];
+                    ggl[i - whole] += gp[i] * gp[i];
+                    vvl[i - whole] += vp[i] * vp[i];
                 }
+                const double P = (Pl[0] + Pl[1]) + (Pl[2] + Pl[3]);
+                const double gg = (ggl[0] + ggl[1]) + (ggl[2] + ggl[3]);
+                const double vv = (vvl[0] + vvl[1]) + (vvl[2] + vvl[3]);
                 double keep = 1.0, mix = 0.0;  // v <- keep v - mix g before the Euler step
                 if (P > 0.0) {
                     if (gg > 0.0) {

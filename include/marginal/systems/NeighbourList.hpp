@@ -116,7 +116,18 @@ private:
         double dmax2 = 0.0;
         const Index n = x.cols();
         if (affine == 0.0) {  // the cell of the build (fixed-cell minimization)
-            for (Index i = 0; i < n; ++i) dmax2 = std::max(dmax2, (x.col(i) - m_xBuild.col(i)).squaredNorm());
+            // a maximum is exact in any order: the loop may be vectorized
+            const double* xp = x.data();
+            const double* bp = m_xBuild.data();
+#pragma omp simd reduction(max : dmax2)
+            for (Index i = 0; i < n; ++i) {
+                double d2 = 0.0;
+                for (int a = 0; a < D; ++a) {
+                    const double d = xp[D * i + a] - bp[D * i + a];
+                    d2 += d * d;
+                }
+                dmax2 = dmax2 > d2 ? dmax2 : d2;
+            }
         } else {
             for (Index i = 0; i < n; ++i) {
                 const Vec<D> d = x.col(i) - A * m_xBuild.col(i);

@@ -56,6 +56,8 @@ public:
     /// Energy, gradient dU/dx (flat, D * N entries as (x0, y0, x1, ...), may be null) and
     /// stress. x may map a flat DOF vector (no copy).
     PackingState<D> computeGradient(const Cell<D>& cell, const PointsRef& x, const VecX& radii, double* grad) {
+        MARGINAL_CHECK(x.outerStride() == D, "positions must be stored contiguously (outer stride {}, expected {})",
+                       x.outerStride(), D);
         m_list.update(cell, x, radii);
         const Index n = x.cols();
         const Index np = m_list.pairCount();
@@ -88,8 +90,11 @@ public:
             alignas(64) std::array<std::array<double, kBlock>, D> r, c;
             alignas(64) std::array<double, kBlock> d2, R, dsq;
             alignas(64) std::array<Index, kBlock> qs;
-            double deltaSq = 0.0;
-            std::array<double, D * D> vir{};
+            // the chunk's sums in kLanes fixed lanes (overlap e of a block in lane e mod
+            // kLanes), combined in a fixed order at the end: independent chains of additions
+            constexpr int kLanes = 4;
+            std::array<double, kLanes> deltaSqL{};
+            std::array<std::array<double, kLanes>, D * D> virL{};
             for (Index b0 = q0; b0 < q1; b0 += kBlock) {
                 const Index b1 = std::min(q1, b0 + kBlock);
                 Index m = 0;
@@ -114,10 +119,17 @@ public:
                     dsq[e] = delta * delta;
                     for (int a = 0; a < D; ++a) c[a][e] = fmag * r[a][e];
                 }
+                for (Index e = m; e < (m + kLanes - 1) / kLanes * kLanes; ++e) {  // zero padding
+                    dsq[e] = 0.0;
+                    for (int a = 0; a < D; ++a) c[a][e] = r[a][e] = 0.0;
+                }
+                for (Index e = 0; e < m; e += kLanes)
+                    for (int l = 0; l < kLanes; ++l) {
+                        deltaSqL[l] += dsq[e + l];
+                        for (int a = 0; a < D; ++a)
+                            for (int b = a; b < D; ++b) virL[a * D + b][l] += c[a][e + l] * r[b][e + l];
+                    }
                 for (Index e = 0; e < m; ++e) {
-                    deltaSq += dsq[e];
-                    for (int a = 0; a < D; ++a)
-                        for (int b = a; b < D; ++b) vir[a * D + b] += c[a][e] * r[b][e];
                     const Index q = qs[e];
                     if (scatter) {
                         const Index i = first[q], j = second[q];
@@ -130,8 +142,9 @@ public:
                         for (int a = 0; a < D; ++a) out[D * q + a] = c[a][e];
                 }
             }
-            sum.deltaSq = deltaSq;
-            sum.virial = vir;
+            auto combine = [](const std::array<double, kLanes>& l) { return (l[0] + l[1]) + (l[2] + l[3]); };
+            sum.deltaSq = combine(deltaSqL);
+            for (int a = 0; a < D * D; ++a) sum.virial[a] = combine(virL[a]);
         };
         if (!parallel) {
             // One thread: each pair's c added to both members as it is computed (the

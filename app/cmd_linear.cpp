@@ -33,9 +33,11 @@ nlohmann::json choleskyJson(const CholeskyStats& s) {
             {"flops", s.flops},
             {"flops_amd", s.flopsAmd},
             {"flops_metis", s.flopsMetis},
+            {"flops_geometric", s.flopsGeometric},
             {"nnz_L", s.nnzL},
             {"nnz_L_amd", s.lnzAmd},
             {"nnz_L_metis", s.lnzMetis},
+            {"nnz_L_geometric", s.lnzGeometric},
             {"analyze_seconds", s.analyzeSeconds},
             {"factor_seconds", s.factorSeconds},
             {"gflops_per_second", s.factorSeconds > 0 ? s.flops / s.factorSeconds * 1e-9 : 0.0}};

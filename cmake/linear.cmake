@@ -1,6 +1,7 @@
 # The linear area (issue 3): Hessian assembly, CHOLMOD, elasticity, networks.
 list(APPEND MARGINAL_SOURCES
   src/linear/SparseCholesky.cpp
+  src/linear/GeometricDissection.cpp
   src/linear/ZeroModes.cpp
   src/linear/LinearResponse.cpp
   src/linear/Elasticity.cpp

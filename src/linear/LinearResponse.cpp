@@ -4,6 +4,18 @@
 namespace marginal {
 
 template <int D>
+NodeCoordinates nodeCoordinates(const InteractionTerms<D>& terms, const DofMap& map) {
+    NodeCoordinates c;
+    if (terms.positions.cols() != terms.nNodes) return c;
+    c.fractional.resize(D, map.nDofs / D);
+    for (Index i = 0; i < terms.nNodes; ++i)
+        if (map.dof[i] >= 0) c.fractional.col(map.dof[i] / D) = terms.cell.wrappedFractional(terms.positions.col(i));
+    c.widths.resize(D);
+    for (int a = 0; a < D; ++a) c.widths[a] = terms.cell.width(a);
+    return c;
+}
+
+template <int D>
 LinearResponse<D>::LinearResponse(const InteractionTerms<D>& terms, const StrainColumns<D>& strains,
                                   const AssembleOptions& opt, SparseCholesky::Ordering ordering,
                                   double rcondFloppy)
@@ -12,7 +24,9 @@ LinearResponse<D>::LinearResponse(const InteractionTerms<D>& terms, const Strain
       m_chol(std::make_unique<SparseCholesky>(SparseCholesky::Kind::Cholesky)) {
     const SparseMat& K = m_hessian.blocks.Kpp;
     if (K.rows() == 0) return;
-    m_chol->analyze(K, ordering, D);  // orderings on the node graph
+    // orderings on the node graph; with node positions, the geometric nested dissection
+    const auto coords = nodeCoordinates(terms, m_hessian.map);
+    m_chol->analyze(K, ordering, D, coords.fractional.cols() > 0 ? &coords : nullptr);
     m_rigid = m_chol->factorize(K) && m_chol->rcond() >= rcondFloppy;
 }
 
@@ -91,5 +105,7 @@ Points<D> LinearResponse<D>::nonAffine(Index a) const {
 
 template class LinearResponse<2>;
 template class LinearResponse<3>;
+template NodeCoordinates nodeCoordinates<2>(const InteractionTerms<2>&, const DofMap&);
+template NodeCoordinates nodeCoordinates<3>(const InteractionTerms<3>&, const DofMap&);
 
 }  // namespace marginal

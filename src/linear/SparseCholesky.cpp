@@ -8,6 +8,8 @@
 
 #include <cholmod.h>
 
+#include "marginal/linear/GeometricDissection.hpp"
+
 namespace marginal {
 
 namespace {
@@ -47,8 +49,18 @@ cholmod_dense viewDense(const MatX& B) {
     return d;
 }
 
+constexpr int kGeometric = 1000;  // our own: geometric nested dissection + CAMD (not a CHOLMOD method)
+
+// Ordering::Best on the node graph tries a nested dissection only when AMD's factor needs
+// more flops than this: measured on this project's 2-core machine (docs/bench-elasticity.md),
+// at N = 65536 (AMD 2.8e9 flops) AMD alone was fastest in total (ordering + factorization:
+// 0.48-0.63 s, geometric 0.63-0.78 s, METIS 0.72-0.83 s); at N = 262144 (AMD 2.8e10) the
+// geometric dissection won (2.97 s against AMD 3.25 s and METIS 3.82 s).
+constexpr double kNestedDissectionFlops = 1e10;
+
 const char* orderingName(int ordering) {
     switch (ordering) {
+        case kGeometric: return "geometric";
         case CHOLMOD_METIS: return "metis";
         case CHOLMOD_AMD: return "amd";
         case CHOLMOD_GIVEN: return "given";
@@ -102,6 +114,8 @@ void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering) {
             c.nmethods = 1;
             c.method[0].ordering = CHOLMOD_METIS;
             break;
+        case Ordering::Geometric:
+            throw Error("Cholesky: the geometric ordering needs node coordinates (analyze with NodeCoordinates)");
     }
     c.postorder = 1;
     cholmod_sparse A = viewUpper(upper);
@@ -110,10 +124,17 @@ void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering) {
 }
 
 void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering, int blockSize) {
-    if (blockSize <= 1) {
+    analyze(upper, ordering, blockSize, nullptr);
+}
+
+void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering, int blockSize, const NodeCoordinates* coords) {
+    MARGINAL_CHECK(ordering != Ordering::Geometric || coords != nullptr,
+                   "Cholesky: the geometric ordering needs node coordinates");
+    if (blockSize <= 1 && ordering != Ordering::Geometric) {
         analyze(upper, ordering);
         return;
     }
+    blockSize = std::max(1, blockSize);
     MARGINAL_CHECK(upper.rows() == upper.cols(), "Cholesky: matrix must be square");
     MARGINAL_CHECK(upper.rows() % blockSize == 0, "Cholesky: {} rows are not whole blocks of {}", upper.rows(),
                    blockSize);
@@ -156,9 +177,16 @@ void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering, int bloc
     G.dtype = CHOLMOD_DOUBLE;
     G.sorted = 1;
     G.packed = 1;
+    if (coords)
+        MARGINAL_CHECK(coords->fractional.cols() == nb, "Cholesky: {} node coordinates for {} nodes",
+                       coords->fractional.cols(), nb);
+    // Best: AMD first; a nested dissection (geometric with coordinates, else METIS) only if
+    // AMD's factorization is expensive enough for it to pay (kNestedDissectionFlops)
     std::vector<int> methods;
-    if (ordering != Ordering::Metis) methods.push_back(CHOLMOD_AMD);
-    if (ordering != Ordering::Amd) methods.push_back(CHOLMOD_METIS);
+    if (ordering == Ordering::Best || ordering == Ordering::Amd) methods.push_back(CHOLMOD_AMD);
+    if (ordering == Ordering::Metis) methods.push_back(CHOLMOD_METIS);
+    if (ordering == Ordering::Geometric) methods.push_back(kGeometric);
+    const int nestedDissection = coords ? kGeometric : CHOLMOD_METIS;
     // Each ordering is judged on the node graph: a simplicial symbolic analysis there gives
     // the node column counts c_k of L, and with dense b x b diagonal blocks the DOF-level L
     // is their block expansion, whose b columns of node k hold b c_k - t entries
@@ -167,13 +195,38 @@ void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering, int bloc
     // (supernodal) DOF-level analysis.
     CholeskyStats st;
     std::vector<int> bestPerm;
-    double bestLnz = 0.0;
+    double bestFlops = 0.0;
     int bestMethod = CHOLMOD_AMD;
     const int savedSupernodal = c.supernodal;
-    for (int method : methods) {
+    for (std::size_t m = 0; m < methods.size(); ++m) {
+        const int method = methods[m];
         std::vector<int> pb(nb);
-        const int ok = method == CHOLMOD_AMD ? cholmod_amd(&G, nullptr, 0, pb.data(), &c)
-                                             : cholmod_metis(&G, nullptr, 0, 0, pb.data(), &c);
+        int ok = 0;
+        if (method == CHOLMOD_AMD) {
+            ok = cholmod_amd(&G, nullptr, 0, pb.data(), &c);
+        } else if (method == CHOLMOD_METIS) {
+            ok = cholmod_metis(&G, nullptr, 0, 0, pb.data(), &c);
+        } else {
+            // the dissection's sets, each ordered by constrained minimum degree (CAMD)
+            std::vector<int> as(nb + 1, 0), adj;
+            for (Index cb = 0; cb < nb; ++cb)
+                for (int q = gp[cb]; q < gp[cb + 1]; ++q)
+                    if (gi[q] != cb) {
+                        ++as[cb + 1];
+                        ++as[gi[q] + 1];
+                    }
+            for (Index k = 0; k < nb; ++k) as[k + 1] += as[k];
+            adj.resize(as[nb]);
+            std::vector<int> fill(as.begin(), as.end() - 1);
+            for (Index cb = 0; cb < nb; ++cb)
+                for (int q = gp[cb]; q < gp[cb + 1]; ++q)
+                    if (gi[q] != cb) {
+                        adj[fill[cb]++] = gi[q];
+                        adj[fill[gi[q]]++] = static_cast<int>(cb);
+                    }
+            std::vector<int> sets = geometricDissection(as, adj, coords->fractional, coords->widths);
+            ok = cholmod_camd(&G, nullptr, 0, sets.data(), pb.data(), &c);
+        }
         MARGINAL_CHECK(ok && c.status >= CHOLMOD_OK, "CHOLMOD {} ordering failed (status {})", orderingName(method),
                        c.status);
         c.nmethods = 1;
@@ -193,10 +246,13 @@ void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering, int bloc
                 fl += col * col;
             }
         cholmod_free_factor(&Ln, &c);
-        (method == CHOLMOD_AMD ? st.flopsAmd : st.flopsMetis) = fl;
-        (method == CHOLMOD_AMD ? st.lnzAmd : st.lnzMetis) = lnz;
-        if (bestPerm.empty() || lnz < bestLnz) {
-            bestLnz = lnz;
+        (method == CHOLMOD_AMD ? st.flopsAmd : method == CHOLMOD_METIS ? st.flopsMetis : st.flopsGeometric) = fl;
+        (method == CHOLMOD_AMD ? st.lnzAmd : method == CHOLMOD_METIS ? st.lnzMetis : st.lnzGeometric) = lnz;
+        if (ordering == Ordering::Best && method == CHOLMOD_AMD && fl > kNestedDissectionFlops)
+            methods.push_back(nestedDissection);
+        // kept: the fewer flops (the factorization's time; nnz(L) differ less)
+        if (bestPerm.empty() || fl < bestFlops) {
+            bestFlops = fl;
             bestMethod = method;
             bestPerm.resize(m_n);
             for (Index k = 0; k < nb; ++k)
@@ -208,6 +264,8 @@ void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering, int bloc
     m_stats.flopsMetis = st.flopsMetis;
     m_stats.lnzAmd = st.lnzAmd;
     m_stats.lnzMetis = st.lnzMetis;
+    m_stats.flopsGeometric = st.flopsGeometric;
+    m_stats.lnzGeometric = st.lnzGeometric;
     m_stats.ordering = orderingName(bestMethod);
     m_stats.blockSize = blockSize;
     m_stats.analyzeSeconds = now() - t0;

@@ -8,14 +8,18 @@
 //  - G_simple_shear = C33 + (3 sigma_yy - sigma_xx)/4 (docs/theory-elasticity.md);
 //  - body-force response and non-affine fields solve the unpinned equations;
 //  - the finite-strain route on a jammed N = 256 packing (Slow: several minimizations).
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include <Eigen/SparseCholesky>
 #include <gtest/gtest.h>
 
 #include "marginal/io/SystemFile.hpp"
 #include "marginal/linear/Elasticity.hpp"
+#include "marginal/linear/GeometricDissection.hpp"
 #include "marginal/linear/LinearResponse.hpp"
 #include "marginal/protocols/Networks.hpp"
 #include "marginal/protocols/Relax.hpp"
@@ -102,25 +106,80 @@ TEST(Elasticity, ComplianceInvertsC) {
         }
 }
 
-TEST(Elasticity, CholeskyTriesAmdAndMetisAndKeepsTheSmallerFactor) {
+// Ordering::Best takes AMD alone while AMD's factor is cheap (far below the 1e10 flops at
+// which a nested dissection is tried); every ordering gives the same moduli, and the flop
+// and fill counts judged on the node graph are CHOLMOD's own on the DOF matrix.
+TEST(Elasticity, CholeskyOrderingsAgreeAndBestKeepsAmdForSmallFactors) {
     const auto terms = termsOfFile(reference("packing-N128-p1e-3.txt"));
     const auto best = elasticity<2>(terms);
     const auto& s = best.cholesky;
+    EXPECT_EQ(s.ordering, "amd");
     EXPECT_GT(s.flopsAmd, 0.0);
-    EXPECT_GT(s.flopsMetis, 0.0);
-    EXPECT_EQ(s.nnzL, std::min(s.lnzAmd, s.lnzMetis));
-    EXPECT_EQ(s.ordering, s.lnzAmd <= s.lnzMetis ? "amd" : "metis");
+    EXPECT_LT(s.flopsAmd, 1e10);
+    EXPECT_EQ(s.flopsMetis, 0.0) << "no nested dissection tried for a small factor";
+    EXPECT_EQ(s.flopsGeometric, 0.0);
     EXPECT_EQ(s.blockSize, 2) << "orderings on the node graph";
-    // the counts judged on the node graph are CHOLMOD's own on the DOF matrix
-    EXPECT_EQ(s.flops, s.ordering == "amd" ? s.flopsAmd : s.flopsMetis);
-    // each ordering alone gives the same moduli
-    for (auto o : {SparseCholesky::Ordering::Amd, SparseCholesky::Ordering::Metis}) {
+    EXPECT_EQ(s.flops, s.flopsAmd);
+    EXPECT_EQ(s.nnzL, s.lnzAmd);
+    for (auto o : {SparseCholesky::Ordering::Amd, SparseCholesky::Ordering::Metis, SparseCholesky::Ordering::Geometric}) {
         ElasticityOptions opt;
         opt.ordering = o;
         const auto r = elasticity<2>(terms, opt);
         EXPECT_LT((r.C - best.C).cwiseAbs().maxCoeff(), 1e-12);
-        EXPECT_EQ(r.cholesky.ordering, o == SparseCholesky::Ordering::Amd ? "amd" : "metis");
+        const auto& c = r.cholesky;
+        const char* name = o == SparseCholesky::Ordering::Amd ? "amd" : o == SparseCholesky::Ordering::Metis ? "metis" : "geometric";
+        EXPECT_EQ(c.ordering, name);
+        const double judged = o == SparseCholesky::Ordering::Amd ? c.flopsAmd
+                              : o == SparseCholesky::Ordering::Metis ? c.flopsMetis
+                                                                     : c.flopsGeometric;
+        EXPECT_EQ(c.flops, judged) << name << ": node-graph count equals CHOLMOD's";
     }
+}
+
+// The geometric nested dissection on a periodic triangular lattice (64 x 64 nodes): the
+// torus is opened by two lines of nodes (the root separator, eliminated last), and the
+// factor needs fewer flops than AMD's and no more than 1.5 times METIS's (measured: see
+// the printed counts); the moduli are the lattice's.
+TEST(Elasticity, GeometricNestedDissectionOnALattice) {
+    const auto terms = termsOf(triangularLattice(64, 64));
+    std::array<double, 3> flops{};
+    int k = 0;
+    for (auto o : {SparseCholesky::Ordering::Amd, SparseCholesky::Ordering::Metis, SparseCholesky::Ordering::Geometric}) {
+        ElasticityOptions opt;
+        opt.ordering = o;
+        const auto r = elasticity<2>(terms, opt);
+        ASSERT_FALSE(r.floppy);
+        EXPECT_NEAR(r.K, std::sqrt(3.0) / 2.0, 1e-11);
+        EXPECT_NEAR(r.G, std::sqrt(3.0) / 4.0, 1e-11);
+        flops[k++] = r.cholesky.flops;
+    }
+    std::printf("flops: amd %.4g, metis %.4g, geometric %.4g\n", flops[0], flops[1], flops[2]);
+    EXPECT_LT(flops[2], flops[0]);
+    EXPECT_LT(flops[2], 1.5 * flops[1]);
+    // the dissection itself: every node in a set, the root (last set) about two lattice lines
+    const Index n = 64 * 64;
+    MatX s(2, n);
+    std::vector<int> start(n + 1, 0), adj;
+    {
+        std::vector<std::vector<int>> nb(n);
+        for (const auto& p : terms.pairs) {
+            nb[p.i].push_back(static_cast<int>(p.j));
+            nb[p.j].push_back(static_cast<int>(p.i));
+        }
+        for (Index u = 0; u < n; ++u) {
+            s.col(u) = terms.cell.wrappedFractional(terms.positions.col(u));
+            adj.insert(adj.end(), nb[u].begin(), nb[u].end());
+            start[u + 1] = static_cast<int>(adj.size());
+        }
+    }
+    VecX w(2);
+    w << terms.cell.width(0), terms.cell.width(1);
+    const auto sets = geometricDissection(start, adj, s, w);
+    const int root = *std::max_element(sets.begin(), sets.end());
+    EXPECT_EQ(*std::min_element(sets.begin(), sets.end()), 0);
+    const auto rootSize = std::count(sets.begin(), sets.end(), root);
+    EXPECT_GE(rootSize, 64);
+    EXPECT_LE(rootSize, 2 * 64 + 2);
 }
 
 TEST(Elasticity, UnstableIsostaticPacking) {

@@ -31,7 +31,10 @@ for j, k in ((a, "prestress"), (b, "no_prestress")):
     assert j["compliance_residual"] < 1e-10
     assert j["n_rattlers"] == r["n_rattlers"] and j["n_contacts"] == r["n_contacts"]
 assert abs(a["pressure"] - r["p"]) < 1e-12
-assert a["cholesky"]["ordering"] in ("amd", "metis") and a["cholesky"]["flops_amd"] > 0 and a["cholesky"]["flops_metis"] > 0
+# a small factor: Best keeps AMD and tries no nested dissection (docs/cli-linear.md)
+c = a["cholesky"]
+assert c["ordering"] == "amd" and c["flops_amd"] > 0 and c["flops"] == c["flops_amd"], c
+assert c["flops_metis"] == 0 and c["flops_geometric"] == 0 and c["nnz_L_geometric"] == 0, c
 PY
 
 # 2. a square lattice without diagonals is floppy: report written, exit status 4

@@ -37,6 +37,9 @@ struct InteractionTerms {
     std::vector<AngleTerm<D>> angles;
     std::vector<double> radii;  ///< [N] for packings (empty for networks)
     bool isPacking = false;
+    /// [D, N] node positions: only for the geometric fill-reducing ordering (may be empty;
+    /// the response itself depends on the relative vectors of the terms alone)
+    Points<D> positions;
 };
 
 template <int D>
@@ -47,6 +50,7 @@ InteractionTerms<D> termsOf(const Packing<D>& p, PackingModel<D>& model) {
     t.pairs = model.contacts(p);
     t.radii.assign(p.radii.data(), p.radii.data() + p.size());
     t.isPacking = true;
+    t.positions = p.positions;
     return t;
 }
 
@@ -61,6 +65,7 @@ InteractionTerms<D> termsOf(const Network<D>& net) {
     InteractionTerms<D> t;
     t.cell = net.cell;
     t.nNodes = net.size();
+    t.positions = net.positions;
     t.pairs.reserve(net.bonds.size());
     for (const auto& b : net.bonds) t.pairs.push_back({b.i, b.j, net.bondVector(b), b.restLength, b.stiffness});
     // Angles: the arm vectors follow the bond that joins the vertex to each arm node (so

@@ -23,6 +23,11 @@
 
 namespace marginal {
 
+/// The fractional coordinates of the active nodes in the order of their DOF blocks (for
+/// the geometric ordering); empty when the terms carry no positions.
+template <int D>
+NodeCoordinates nodeCoordinates(const InteractionTerms<D>& terms, const DofMap& map);
+
 template <int D>
 class LinearResponse {
 public:

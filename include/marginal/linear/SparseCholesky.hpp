@@ -33,11 +33,13 @@ namespace marginal {
 struct CholeskyStats {
     double flopsAmd = 0.0;     ///< flop count of the AMD ordering (simplicial LL^T)
     double flopsMetis = 0.0;   ///< flop count of the METIS ordering (0 if not tried)
+    double flopsGeometric = 0.0;  ///< flop count of the geometric nested dissection (0 if not tried)
     double lnzAmd = 0.0;       ///< nnz(L) of the AMD ordering (0 if not tried)
     double lnzMetis = 0.0;     ///< nnz(L) of the METIS ordering (0 if not tried)
+    double lnzGeometric = 0.0;    ///< nnz(L) of the geometric nested dissection (0 if not tried)
     double flops = 0.0;        ///< flop count of the ordering used
     double nnzL = 0.0;         ///< nonzeros of L
-    std::string ordering;      ///< "amd", "metis" or "given"
+    std::string ordering;      ///< "amd", "metis", "geometric" or "given"
     int blockSize = 1;         ///< ordering computed on the graph of blockSize x blockSize blocks
     std::string method;        ///< "supernodal LL^T" or "simplicial LDL^T"
     double analyzeSeconds = 0.0;
@@ -49,9 +51,22 @@ struct Inertia {
     Index positive = 0, negative = 0, zero = 0;
 };
 
+/// Positions of the nodes (blocks) of a matrix, for the geometric nested dissection
+/// (GeometricDissection.hpp): fractional coordinates in [0, 1) of the periodic cell
+/// [D, number of blocks], and the cell's widths along its lattice directions [D].
+struct NodeCoordinates {
+    MatX fractional;
+    VecX widths;
+};
+
 class SparseCholesky {
 public:
-    enum class Ordering { Best, Amd, Metis };
+    /// Best: on the DOF graph, AMD and METIS, the smaller nnz(L) kept (CHOLMOD's choice);
+    /// on the node graph (blockSize > 1), AMD, and only if its factor needs more than 1e10
+    /// flops also a nested dissection (the geometric one when node coordinates are given,
+    /// else METIS), the one with fewer flops kept: the ordering that minimizes the total
+    /// time on the measured machine (SparseCholesky.cpp, kNestedDissectionFlops).
+    enum class Ordering { Best, Amd, Metis, Geometric };
     enum class Kind { Cholesky, LDLT };
 
     explicit SparseCholesky(Kind kind = Kind::Cholesky);
@@ -64,9 +79,13 @@ public:
     /// Symbolic analysis with the fill-reducing ordering computed on the graph of the
     /// blockSize x blockSize blocks (the nodes of a Hessian with D DOFs per node, which
     /// must be contiguous), expanded to the DOFs. The same orderings as above at a
-    /// fraction of the cost (blockSize^2 fewer graph edges); with Ordering::Best both are
-    /// analysed and the one with the smaller nnz(L) is kept.
+    /// fraction of the cost (blockSize^2 fewer graph edges); Ordering::Best as described
+    /// at Ordering.
     void analyze(const SparseMat& upper, Ordering ordering, int blockSize);
+    /// The same with node coordinates (one column per block; may be null), which make the
+    /// geometric nested dissection available (Ordering::Geometric, and Best instead of
+    /// METIS): at N = 65536 it takes a fraction of METIS's time for a similar factor.
+    void analyze(const SparseMat& upper, Ordering ordering, int blockSize, const NodeCoordinates* coords);
     /// Symbolic analysis with a given fill-reducing permutation (new index -> old index),
     /// e.g. K_pp's own ordering followed by the strain DOFs.
     void analyze(const SparseMat& upper, const std::vector<int>& permutation);

@@ -1,0 +1,41 @@
+// Geometric nested dissection of a graph embedded in a periodic cell: the fill-reducing
+// ordering for Hessians of packings and networks, whose nodes have positions and whose
+// couplings are short (contacts, bonds), computed from the positions instead of by graph
+// partitioning (METIS).
+//
+// The nodes carry fractional coordinates s in [0, 1)^D of the cell. An edge whose
+// endpoints differ by more than 1/2 in some s_a crosses the periodic boundary in direction
+// a. Dissection:
+//  1. the torus is opened: for each direction a, the nodes with s_a >= 1/2 that have an
+//     edge across the boundary in a form (together) the root separator, eliminated last;
+//     what remains has no edge across any boundary, and its coordinates are continuous;
+//  2. recursively, a node set is cut at the median of the coordinate along which its
+//     bounding box is longest (in length units: s_a times the cell width w_a); the
+//     separator is the smaller of the two one-sided boundaries (the nodes of one half
+//     with an edge into the other), eliminated after both halves; sets of at most
+//     leafSize nodes are leaves.
+// The result is a constraint set per node (children before parents, leaves first), for
+// a constrained minimum-degree ordering (CAMD) that orders the nodes within each set: the
+// scheme of CHOLMOD's NESDIS, with the partitioning done by coordinates.
+//
+// Cost O(N log N) (one selection and one scan of the edges per level): at N = 65536
+// about a tenth of METIS's time on the same graph. Quality: the separators of a
+// coordinate cut through a contact network are one layer of particles, like METIS's.
+// Any node set and any edges give a valid ordering; long edges (or nodes far from their
+// neighbours) only make the separators larger, never the factorization wrong.
+#pragma once
+
+#include <vector>
+
+#include "marginal/core/Types.hpp"
+
+namespace marginal {
+
+/// Constraint sets (0, 1, ...: the order of elimination) of a geometric nested
+/// dissection. adjStart / adj: symmetric adjacency without self loops (node u's
+/// neighbours adj[adjStart[u] .. adjStart[u + 1])); s: fractional coordinates [D, n] in
+/// [0, 1); widths: the cell's widths along its lattice directions [D].
+std::vector<int> geometricDissection(const std::vector<int>& adjStart, const std::vector<int>& adj, const MatX& s,
+                                     const VecX& widths, int leafSize = 64);
+
+}  // namespace marginal

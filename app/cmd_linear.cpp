@@ -222,9 +222,11 @@ std::string modulusHuman(const nlohmann::json& j, const ElasticityResult<2>& r) 
             line("S", r.complianceNote);
         }
     }
-    line("K_pp", fmt::format("{} DOFs, nnz(L) {:.4g}, {} ordering ({:.3g} flop; AMD {:.3g}, METIS {:.3g})",
-                             r.hessian.blocks.Kpp.rows(), r.cholesky.nnzL, r.cholesky.ordering, r.cholesky.flops,
-                             r.cholesky.flopsAmd, r.cholesky.flopsMetis));
+    std::string tried = fmt::format("AMD {:.3g}", r.cholesky.flopsAmd);
+    if (r.cholesky.flopsMetis > 0) tried += fmt::format(", METIS {:.3g}", r.cholesky.flopsMetis);
+    if (r.cholesky.flopsGeometric > 0) tried += fmt::format(", geometric {:.3g}", r.cholesky.flopsGeometric);
+    line("K_pp", fmt::format("{} DOFs, nnz(L) {:.4g}, {} ordering ({:.3g} flop; {})", r.hessian.blocks.Kpp.rows(),
+                             r.cholesky.nnzL, r.cholesky.ordering, r.cholesky.flops, tried));
     line("seconds", fmt::format("{:.3f} (factor {:.3f})", r.seconds, r.factorSeconds));
     return s;
 }
@@ -253,8 +255,10 @@ void addModuli(CLI::App& app, std::vector<Command>& cmds) {
                     "also write the non-affine displacement fields per unit strain [d] (.h5: HDF5, else text)");
     sub->add_flag("--no-compliance", *noCompliance, "skip the stress-control route (S, ||S C - 1||)");
     sub->add_option("--ordering", *ordering,
-                    "fill-reducing ordering of K_pp: best (AMD and METIS, keep the smaller factor), amd, metis")
-        ->capture_default_str()->check(CLI::IsMember({"best", "amd", "metis"}));
+                    "fill-reducing ordering of K_pp, on the node graph: best (AMD; if its factor needs more than\n"
+                    "1e10 flops, also the geometric nested dissection, and the one with fewer flops is kept), amd,\n"
+                    "metis, geometric (nested dissection from the positions)")
+        ->capture_default_str()->check(CLI::IsMember({"best", "amd", "metis", "geometric"}));
     sub->add_option("--dense-limit", *denseLimit,
                     "floppy systems: count zero modes densely up to this many DOFs, beyond by shift-invert Lanczos")
         ->capture_default_str()->check(CLI::NonNegativeNumber);
@@ -264,9 +268,10 @@ void addModuli(CLI::App& app, std::vector<Command>& cmds) {
         opt.assemble.prestress = !*noPrestress;
         opt.computeCompliance = !*noCompliance;
         opt.keepNonAffine = !out->empty();
-        opt.ordering = *ordering == "amd"     ? SparseCholesky::Ordering::Amd
-                       : *ordering == "metis" ? SparseCholesky::Ordering::Metis
-                                              : SparseCholesky::Ordering::Best;
+        opt.ordering = *ordering == "amd"         ? SparseCholesky::Ordering::Amd
+                       : *ordering == "metis"     ? SparseCholesky::Ordering::Metis
+                       : *ordering == "geometric" ? SparseCholesky::Ordering::Geometric
+                                                  : SparseCholesky::Ordering::Best;
         opt.zeroModes.denseLimit = *denseLimit;
         const auto r = elasticity<2>(termsOfFile(f), opt);
         auto report = modulusReport(f, r);

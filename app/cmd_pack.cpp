@@ -17,6 +17,7 @@ struct RelaxArgs {
     std::string route = "steps";
     long maxIter = 5'000'000;
     double dtMax = 0.5;
+    double skin = 0.3;
     double pressureTol = 1e-3;
     bool json = false;
     std::string out;
@@ -43,6 +44,10 @@ void addRelaxOptions(CLI::App* sub, RelaxArgs& a) {
                     "FIRE's largest time step [tau = sqrt(m/k)], dt0 = 0.1; the thesis uses 1.0, which is above "
                     "the stability limit of unit-mass harmonic disks and much slower")
         ->capture_default_str()->check(CLI::Range(0.1, 10.0));
+    sub->add_option("--skin", a.skin,
+                    "Verlet skin of the neighbour list [d]: pairs closer than R_i + R_j + skin are listed, and the "
+                    "list is rebuilt once a particle has moved skin/2; affects speed only")
+        ->capture_default_str()->check(CLI::Range(0.01, 5.0));
     sub->add_flag("--json", a.json, "print the report as one JSON object instead of the summary");
     sub->add_option("-o,--output", a.out, "output file (.h5/.hdf5: HDF5 with parameters and results; else text)")
         ->required();
@@ -56,6 +61,7 @@ RelaxOptions relaxOptions(const RelaxArgs& a, const std::string& label) {
     o.newton = a.newton;  // --newton excludes --no-newton (the default)
     o.progress = fireProgress(label);
     o.fire.dtMaxFactor = a.dtMax / o.fire.dt0;
+    o.skin = a.skin;
     return o;
 }
 
@@ -73,6 +79,7 @@ int finish(io::SystemFile& f, const RelaxReport& rep, double seconds, const Rela
     parameters["fire2"] = a.fire2;
     parameters["newton"] = a.newton;
     parameters["dt_max"] = a.dtMax;
+    parameters["skin"] = a.skin;
     f.parameters = parameters;
     f.results = report;
     io::write(a.out, f);

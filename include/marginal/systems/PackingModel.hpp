@@ -114,7 +114,10 @@ public:
                 }
                 for (Index e = 0; e < m; ++e) {
                     const double dist = std::sqrt(d2[e]);
-                    const double delta = R[e] - dist;  // >= 0: |r|^2 < R^2
+                    // |r|^2 < R^2 was tested with R^2 rounded: clamp at 0 the rare gap of an ulp
+                    // below it ((g + |g|) / 2 is exactly max(g, 0), without a branch)
+                    const double gap = R[e] - dist;
+                    const double delta = 0.5 * (gap + std::abs(gap));
                     const double fmag = k * delta * (1.0 / dist);  // |F_ij| / |r|
                     dsq[e] = delta * delta;
                     for (int a = 0; a < D; ++a) c[a][e] = fmag * r[a][e];

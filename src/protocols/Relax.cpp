@@ -25,8 +25,9 @@ public:
     // The positions are read from x in place (the packing's own are set after FIRE).
     double evaluate(const VecX& x, VecX& g) {
         g.resize(x.size());
+        // the stress only where the stopping criterion needs the pressure
         m_state = m_model.computeGradient(m_p.cell, Eigen::Map<const Points<D>>(x.data(), D, m_p.size()), m_p.radii,
-                                          g.data());
+                                          g.data(), m_relTol > 0.0);
         return m_state.energy;
     }
     double tolerance() const { return std::max(m_tol, m_relTol * std::max(0.0, m_state.pressure())); }

@@ -53,9 +53,11 @@ public:
         return s;
     }
 
-    /// Energy, gradient dU/dx (flat, D * N entries as (x0, y0, x1, ...), may be null) and
-    /// stress. x may map a flat DOF vector (no copy).
-    PackingState<D> computeGradient(const Cell<D>& cell, const PointsRef& x, const VecX& radii, double* grad) {
+    /// Energy, gradient dU/dx (flat, D * N entries as (x0, y0, x1, ...), may be null) and,
+    /// if `stress`, the stress (else the returned stress is zero: a fixed-cell minimization
+    /// needs none per step). x may map a flat DOF vector (no copy).
+    PackingState<D> computeGradient(const Cell<D>& cell, const PointsRef& x, const VecX& radii, double* grad,
+                                    bool stress = true) {
         MARGINAL_CHECK(x.outerStride() == D, "positions must be stored contiguously (outer stride {}, expected {})",
                        x.outerStride(), D);
         m_list.update(cell, x, radii);
@@ -64,97 +66,27 @@ public:
         const Index nChunks = (np + kChunk - 1) / kChunk;
         m_chunkSums.resize(nChunks);
         const auto& shift = m_list.shifts(cell);
-        const auto* first = m_list.first().data();
-        const auto* second = m_list.second().data();
-        const double* xd = x.data();
-        const double* rad = radii.data();
-        std::array<const double*, D> sp;
-        for (int a = 0; a < D; ++a) sp[a] = shift[a].data();
-        const double k = m_contact.k;
+        Kernel kern{m_list.first().data(), m_list.second().data(), x.data(), radii.data(), {}, m_contact.k};
+        for (int a = 0; a < D; ++a) kern.shift[a] = shift[a].data();
 #ifdef _OPENMP
         const bool parallel = n >= kParallelThreshold && omp_get_max_threads() > 1;
 #else
         const bool parallel = false;
 #endif
-        // One chunk of pairs [q0, q1), in blocks of kBlock: (1) every listed pair's
-        // separation r (the minimum image from the cached shift) and |r|^2, kept only if
-        // the disks overlap (|r| < R_i + R_j), without a branch: the slot is always
-        // written and the count advances by the test's outcome (about half of the listed
-        // pairs overlap, in no predictable order); (2) for the overlapping ones only, the
-        // element-wise square root, division and pair force vector c = k delta / |r| r
-        // (force on j from i, minus that on i), a loop without reductions that the
-        // compiler may vectorize, every element computed the same way; (3) in pair order,
-        // the chunk's sums and c added to the gradient of both particles (scatter) or
-        // stored per pair (out).
-        auto chunk = [&](Index q0, Index q1, double* scatter, double* out, ChunkSum& sum) {
-            alignas(64) std::array<std::array<double, kBlock>, D> r, c;
-            alignas(64) std::array<double, kBlock> d2, R, dsq;
-            alignas(64) std::array<Index, kBlock> qs;
-            // the chunk's sums in kLanes fixed lanes (overlap e of a block in lane e mod
-            // kLanes), combined in a fixed order at the end: independent chains of additions
-            constexpr int kLanes = 4;
-            std::array<double, kLanes> deltaSqL{};
-            std::array<std::array<double, kLanes>, D * D> virL{};
-            for (Index b0 = q0; b0 < q1; b0 += kBlock) {
-                const Index b1 = std::min(q1, b0 + kBlock);
-                Index m = 0;
-                for (Index q = b0; q < b1; ++q) {
-                    const Index i = first[q], j = second[q];
-                    double dd = 0.0;
-                    for (int a = 0; a < D; ++a) {
-                        const double ra = xd[D * j + a] - xd[D * i + a] + sp[a][q];
-                        r[a][m] = ra;
-                        dd += ra * ra;
-                    }
-                    const double Rij = rad[i] + rad[j];
-                    d2[m] = dd;
-                    R[m] = Rij;
-                    qs[m] = q;
-                    m += dd < Rij * Rij ? 1 : 0;
-                }
-                for (Index e = 0; e < m; ++e) {
-                    const double dist = std::sqrt(d2[e]);
-                    // |r|^2 < R^2 was tested with R^2 rounded: clamp at 0 the rare gap of an ulp
-                    // below it ((g + |g|) / 2 is exactly max(g, 0), without a branch)
-                    const double gap = R[e] - dist;
-                    const double delta = 0.5 * (gap + std::abs(gap));
-                    const double fmag = k * delta * (1.0 / dist);  // |F_ij| / |r|
-                    dsq[e] = delta * delta;
-                    for (int a = 0; a < D; ++a) c[a][e] = fmag * r[a][e];
-                }
-                for (Index e = m; e < (m + kLanes - 1) / kLanes * kLanes; ++e) {  // zero padding
-                    dsq[e] = 0.0;
-                    for (int a = 0; a < D; ++a) c[a][e] = r[a][e] = 0.0;
-                }
-                for (Index e = 0; e < m; e += kLanes)
-                    for (int l = 0; l < kLanes; ++l) {
-                        deltaSqL[l] += dsq[e + l];
-                        for (int a = 0; a < D; ++a)
-                            for (int b = a; b < D; ++b) virL[a * D + b][l] += c[a][e + l] * r[b][e + l];
-                    }
-                for (Index e = 0; e < m; ++e) {
-                    const Index q = qs[e];
-                    if (scatter) {
-                        const Index i = first[q], j = second[q];
-                        for (int a = 0; a < D; ++a) {
-                            scatter[D * i + a] += c[a][e];
-                            scatter[D * j + a] -= c[a][e];
-                        }
-                    }
-                    if (out)
-                        for (int a = 0; a < D; ++a) out[D * q + a] = c[a][e];
-                }
-            }
-            auto combine = [](const std::array<double, kLanes>& l) { return (l[0] + l[1]) + (l[2] + l[3]); };
-            sum.deltaSq = combine(deltaSqL);
-            for (int a = 0; a < D * D; ++a) sum.virial[a] = combine(virL[a]);
-        };
         if (!parallel) {
             // One thread: each pair's c added to both members as it is computed (the
             // scatter); the same order of additions per particle as the gather below.
             if (grad) std::fill(grad, grad + D * n, 0.0);
-            for (Index ch = 0; ch < nChunks; ++ch)
-                chunk(ch * kChunk, std::min(np, (ch + 1) * kChunk), grad, nullptr, m_chunkSums[ch]);
+            for (Index ch = 0; ch < nChunks; ++ch) {
+                const Index q0 = ch * kChunk, q1 = std::min(np, q0 + kChunk);
+                auto& sum = m_chunkSums[ch];
+                if (grad)
+                    stress ? kern.template run<true, true, false>(q0, q1, grad, nullptr, sum)
+                           : kern.template run<false, true, false>(q0, q1, grad, nullptr, sum);
+                else
+                    stress ? kern.template run<true, false, false>(q0, q1, nullptr, nullptr, sum)
+                           : kern.template run<false, false, false>(q0, q1, nullptr, nullptr, sum);
+            }
         } else {
             // Several threads: (1) the chunks store every pair's c (zero where the disks do
             // not overlap); (2) per particle (rows in the list's spatial order), its pairs'
@@ -166,12 +98,13 @@ public:
 #pragma omp for schedule(static)
                 for (Index ch = 0; ch < nChunks; ++ch) {
                     const Index q0 = ch * kChunk, q1 = std::min(np, q0 + kChunk);
-                    if (grad) {
-                        std::fill(cp + D * q0, cp + D * q1, 0.0);
-                        chunk(q0, q1, nullptr, cp, m_chunkSums[ch]);
-                    } else {
-                        chunk(q0, q1, nullptr, nullptr, m_chunkSums[ch]);
-                    }
+                    auto& sum = m_chunkSums[ch];
+                    if (grad)
+                        stress ? kern.template run<true, false, true>(q0, q1, nullptr, cp, sum)
+                               : kern.template run<false, false, true>(q0, q1, nullptr, cp, sum);
+                    else
+                        stress ? kern.template run<true, false, false>(q0, q1, nullptr, nullptr, sum)
+                               : kern.template run<false, false, false>(q0, q1, nullptr, nullptr, sum);
                 }
                 if (grad) {
                     const Index* inStart = m_list.inStarts().data();
@@ -206,7 +139,7 @@ public:
         }
         for (int a = 0; a < D; ++a)
             for (int b = 0; b < a; ++b) W(a, b) = W(b, a);
-        s.energy = 0.5 * k * deltaSq;
+        s.energy = 0.5 * m_contact.k * deltaSq;
         s.stress = -W / cell.volume();
         return s;
     }
@@ -243,10 +176,68 @@ private:
     NeighbourList<D> m_list;
     HarmonicContact m_contact;
     static constexpr Index kChunk = 4096;  // pairs per chunk of the deterministic sums
-    static constexpr Index kBlock = 256;   // pairs per block of the overlap compaction
     struct ChunkSum {
         double deltaSq = 0.0;                 // sum of delta^2
         std::array<double, D * D> virial{};   // upper triangle of sum c r^T
+    };
+    // One chunk of pairs [q0, q1) in pair order: the separation r of each listed pair (the
+    // minimum image from the cached shift) and, if the disks overlap (|r|^2 < (R_i + R_j)^2),
+    // the pair force vector c = k delta / |r| r (force on j from i, minus that on i), added
+    // to the chunk's sums (delta^2 and, if Stress, the virial c r^T) and then to the gradient
+    // of both particles (scatter) or stored per pair (out, pre-set or not: every pair's slot
+    // is written). A plain loop with a branch: measured faster than a branch-free compaction
+    // of the overlapping pairs followed by a vectorized square root (2x on AMD Zen 3, where
+    // the compaction's stores stall; docs/bench-fire.md).
+    struct Kernel {
+        const NeighbourList<D>::Int* first;
+        const NeighbourList<D>::Int* second;
+        const double* x;
+        const double* rad;
+        std::array<const double*, D> shift;
+        double k;
+
+        template <bool Stress, bool Scatter, bool Out>
+        void run(Index q0, Index q1, double* scatter, double* out, ChunkSum& sum) const {
+            // locals, so that the loop keeps them in registers
+            const auto* const fi = first;
+            const auto* const se = second;
+            const double* const xp = x;
+            const double* const rp = rad;
+            const std::array<const double*, D> sh = shift;
+            double deltaSq = 0.0;
+            std::array<double, D * D> vir{};
+            for (Index q = q0; q < q1; ++q) {
+                const Index i = fi[q], j = se[q];
+                std::array<double, D> r;
+                for (int a = 0; a < D; ++a) r[a] = xp[D * j + a] - xp[D * i + a] + sh[a][q];
+                double dd = r[0] * r[0];
+                for (int a = 1; a < D; ++a) dd += r[a] * r[a];
+                const double R = rp[i] + rp[j];
+                if (dd < R * R) {
+                    const double dist = std::sqrt(dd);
+                    // |r|^2 < R^2 was tested with R^2 rounded: clamp the rare gap of an ulp below 0
+                    const double delta = std::max(R - dist, 0.0);
+                    const double fmag = k * delta / dist;  // |F_ij| / |r|
+                    deltaSq += delta * delta;
+                    std::array<double, D> c;
+                    for (int a = 0; a < D; ++a) c[a] = fmag * r[a];
+                    if constexpr (Stress)
+                        for (int a = 0; a < D; ++a)
+                            for (int b = a; b < D; ++b) vir[a * D + b] += c[a] * r[b];
+                    if constexpr (Scatter)
+                        for (int a = 0; a < D; ++a) {
+                            scatter[D * i + a] += c[a];
+                            scatter[D * j + a] -= c[a];
+                        }
+                    if constexpr (Out)
+                        for (int a = 0; a < D; ++a) out[D * q + a] = c[a];
+                } else if constexpr (Out) {
+                    for (int a = 0; a < D; ++a) out[D * q + a] = 0.0;
+                }
+            }
+            sum.deltaSq = deltaSq;
+            sum.virial = vir;
+        }
     };
     std::vector<double> m_c;                  // pair force vectors (c_q)_a at D q + a (threaded pass)
     std::vector<ChunkSum> m_chunkSums;

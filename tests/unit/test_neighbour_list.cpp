@@ -144,3 +144,36 @@ TEST(NeighbourList, ForcesBitIdenticalForAnyThreadCount) {
     EXPECT_TRUE(f1 == f2);
     EXPECT_GT(f1.cwiseAbs().maxCoeff(), 0.1);  // overlapping: the forces are not trivially equal
 }
+
+// Without the stress (a fixed-cell minimization's evaluation) the energy and gradient are
+// bit-identical to those of the full evaluation, on one thread and on several, and the
+// returned stress is zero.
+TEST(NeighbourList, GradientWithoutStressIsBitIdentical) {
+    Mat<2> h;
+    h << 60.0, 9.0, 0.0, 60.0;
+    const Index n = 3200;
+    Packing<2> p = bidisperse(h, n, 27);
+    const Eigen::Ref<const Points<2>> x(p.positions);
+#ifdef _OPENMP
+    const int before = omp_get_max_threads();
+    for (int threads : {1, 2}) {
+        omp_set_num_threads(threads);
+#else
+    {
+#endif
+        PackingModel<2> model;
+        VecX g1(2 * n), g2(2 * n);
+        const auto s1 = model.computeGradient(p.cell, x, p.radii, g1.data(), true);
+        const auto s2 = model.computeGradient(p.cell, x, p.radii, g2.data(), false);
+        EXPECT_EQ(s1.energy, s2.energy);
+        EXPECT_TRUE(g1 == g2);
+        EXPECT_GT(s1.stress.norm(), 1e-3);
+        EXPECT_EQ(s2.stress.norm(), 0.0);
+        const auto s3 = model.computeGradient(p.cell, x, p.radii, nullptr, true);  // energy and stress only
+        EXPECT_EQ(s3.energy, s1.energy);
+        EXPECT_TRUE(s3.stress == s1.stress);
+    }
+#ifdef _OPENMP
+    omp_set_num_threads(before);
+#endif
+}

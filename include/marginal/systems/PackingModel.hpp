@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -73,20 +74,26 @@ public:
 #else
         const bool parallel = false;
 #endif
+        // chunk ch of pairs, its c added to the gradient (scatter) or stored (out), or neither
+        auto chunk = [&](Index ch, double* scatter, double* out) {
+            const Index q0 = ch * kChunk, q1 = std::min(np, q0 + kChunk);
+            auto& sum = m_chunkSums[ch];
+            auto run = [&](auto stressTag) {
+                constexpr bool S = decltype(stressTag)::value;
+                if (scatter)
+                    kern.template run<S, true, false>(q0, q1, scatter, nullptr, sum);
+                else if (out)
+                    kern.template run<S, false, true>(q0, q1, nullptr, out, sum);
+                else
+                    kern.template run<S, false, false>(q0, q1, nullptr, nullptr, sum);
+            };
+            stress ? run(std::true_type{}) : run(std::false_type{});
+        };
         if (!parallel) {
             // One thread: each pair's c added to both members as it is computed (the
             // scatter); the same order of additions per particle as the gather below.
             if (grad) std::fill(grad, grad + D * n, 0.0);
-            for (Index ch = 0; ch < nChunks; ++ch) {
-                const Index q0 = ch * kChunk, q1 = std::min(np, q0 + kChunk);
-                auto& sum = m_chunkSums[ch];
-                if (grad)
-                    stress ? kern.template run<true, true, false>(q0, q1, grad, nullptr, sum)
-                           : kern.template run<false, true, false>(q0, q1, grad, nullptr, sum);
-                else
-                    stress ? kern.template run<true, false, false>(q0, q1, nullptr, nullptr, sum)
-                           : kern.template run<false, false, false>(q0, q1, nullptr, nullptr, sum);
-            }
+            for (Index ch = 0; ch < nChunks; ++ch) chunk(ch, grad, nullptr);
         } else {
             // Several threads: (1) the chunks store every pair's c (zero where the disks do
             // not overlap); (2) per particle (rows in the list's spatial order), its pairs'
@@ -96,16 +103,7 @@ public:
 #pragma omp parallel
             {
 #pragma omp for schedule(static)
-                for (Index ch = 0; ch < nChunks; ++ch) {
-                    const Index q0 = ch * kChunk, q1 = std::min(np, q0 + kChunk);
-                    auto& sum = m_chunkSums[ch];
-                    if (grad)
-                        stress ? kern.template run<true, false, true>(q0, q1, nullptr, cp, sum)
-                               : kern.template run<false, false, true>(q0, q1, nullptr, cp, sum);
-                    else
-                        stress ? kern.template run<true, false, false>(q0, q1, nullptr, nullptr, sum)
-                               : kern.template run<false, false, false>(q0, q1, nullptr, nullptr, sum);
-                }
+                for (Index ch = 0; ch < nChunks; ++ch) chunk(ch, nullptr, grad ? cp : nullptr);
                 if (grad) {
                     const Index* inStart = m_list.inStarts().data();
                     const Index* pairStart = m_list.pairStarts().data();

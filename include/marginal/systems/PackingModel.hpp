@@ -17,6 +17,10 @@
 #include <utility>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -182,10 +186,14 @@ private:
     // minimum image from the cached shift) and, if the disks overlap (|r|^2 < (R_i + R_j)^2),
     // the pair force vector c = k delta / |r| r (force on j from i, minus that on i), added
     // to the chunk's sums (delta^2 and, if Stress, the virial c r^T) and then to the gradient
-    // of both particles (scatter) or stored per pair (out, pre-set or not: every pair's slot
-    // is written). A plain loop with a branch: measured faster than a branch-free compaction
-    // of the overlapping pairs followed by a vectorized square root (2x on AMD Zen 3, where
-    // the compaction's stores stall; docs/bench-fire.md).
+    // of both particles (scatter) or stored per pair (out: every pair's slot is written).
+    // The sums have two lanes, pair q in lane (q - q0) mod 2, added at the end. In 2D with
+    // SSE2 (every x86-64) two pairs are computed at once with packed square root and
+    // division and no branch per pair (a pair that does not overlap gets c = 0); elsewhere,
+    // and for an odd last pair, the same operations one pair at a time skip the pairs that
+    // do not overlap. Both give the same bits. Measured (docs/bench-fire.md): on AMD Zen 3
+    // the paired loop is ~1.5x faster than one pair at a time at N = 16384 and within 15 %
+    // at N = 4096, where a branch-free compaction of the overlapping pairs was 2x slower.
     struct Kernel {
         const NeighbourList<D>::Int* first;
         const NeighbourList<D>::Int* second;
@@ -194,17 +202,24 @@ private:
         std::array<const double*, D> shift;
         double k;
 
+        using Lanes = std::array<double, 2>;
+
         template <bool Stress, bool Scatter, bool Out>
         void run(Index q0, Index q1, double* scatter, double* out, ChunkSum& sum) const {
+            Lanes deltaSq{};
+            std::array<Lanes, D * D> vir{};
+            Index q = q0;
+#if defined(__SSE2__)
+            if constexpr (D == 2) q = pairs2<Stress, Scatter, Out>(q0, q1, scatter, out, deltaSq, vir);
+#endif
             // locals, so that the loop keeps them in registers
             const auto* const fi = first;
             const auto* const se = second;
             const double* const xp = x;
             const double* const rp = rad;
             const std::array<const double*, D> sh = shift;
-            double deltaSq = 0.0;
-            std::array<double, D * D> vir{};
-            for (Index q = q0; q < q1; ++q) {
+            for (; q < q1; ++q) {
+                const int lane = static_cast<int>((q - q0) & 1);
                 const Index i = fi[q], j = se[q];
                 std::array<double, D> r;
                 for (int a = 0; a < D; ++a) r[a] = xp[D * j + a] - xp[D * i + a] + sh[a][q];
@@ -216,12 +231,12 @@ private:
                     // |r|^2 < R^2 was tested with R^2 rounded: clamp the rare gap of an ulp below 0
                     const double delta = std::max(R - dist, 0.0);
                     const double fmag = k * delta / dist;  // |F_ij| / |r|
-                    deltaSq += delta * delta;
+                    deltaSq[lane] += delta * delta;
                     std::array<double, D> c;
                     for (int a = 0; a < D; ++a) c[a] = fmag * r[a];
                     if constexpr (Stress)
                         for (int a = 0; a < D; ++a)
-                            for (int b = a; b < D; ++b) vir[a * D + b] += c[a] * r[b];
+                            for (int b = a; b < D; ++b) vir[a * D + b][lane] += c[a] * r[b];
                     if constexpr (Scatter)
                         for (int a = 0; a < D; ++a) {
                             scatter[D * i + a] += c[a];
@@ -233,9 +248,74 @@ private:
                     for (int a = 0; a < D; ++a) out[D * q + a] = 0.0;
                 }
             }
-            sum.deltaSq = deltaSq;
-            sum.virial = vir;
+            sum.deltaSq = deltaSq[0] + deltaSq[1];
+            for (int a = 0; a < D * D; ++a) sum.virial[a] = vir[a][0] + vir[a][1];
         }
+
+#if defined(__SSE2__)
+        // 2D, pairs (q, q + 1) in the two lanes of SSE2 registers; returns the first pair
+        // not done (q1 or q1 - 1).
+        template <bool Stress, bool Scatter, bool Out>
+        Index pairs2(Index q0, Index q1, double* scatter, double* out, Lanes& deltaSqOut,
+                     std::array<Lanes, D * D>& virOut) const {
+            const auto* const fi = first;
+            const auto* const se = second;
+            const double* const xp = x;
+            const double* const rp = rad;
+            const double* const s0 = shift[0];
+            const double* const s1 = shift[1];
+            const __m128d zero = _mm_setzero_pd(), kv = _mm_set1_pd(k);
+            __m128d dsq = _mm_setzero_pd(), v00 = dsq, v01 = dsq, v11 = dsq;
+            auto pair = [](const double* p, Index a, Index b) { return _mm_loadh_pd(_mm_load_sd(p + a), p + b); };
+            Index q = q0;
+            for (; q + 2 <= q1; q += 2) {
+                const Index i0 = fi[q], i1 = fi[q + 1], j0 = se[q], j1 = se[q + 1];
+                const __m128d r0 = _mm_add_pd(_mm_sub_pd(pair(xp, 2 * j0, 2 * j1), pair(xp, 2 * i0, 2 * i1)),
+                                              _mm_loadu_pd(s0 + q));
+                const __m128d r1 = _mm_add_pd(_mm_sub_pd(pair(xp, 2 * j0 + 1, 2 * j1 + 1), pair(xp, 2 * i0 + 1, 2 * i1 + 1)),
+                                              _mm_loadu_pd(s1 + q));
+                const __m128d dd = _mm_add_pd(_mm_mul_pd(r0, r0), _mm_mul_pd(r1, r1));
+                const __m128d R = _mm_add_pd(pair(rp, i0, i1), pair(rp, j0, j1));
+                const __m128d overlap = _mm_cmplt_pd(dd, _mm_mul_pd(R, R));
+                __m128d c0 = zero, c1 = zero;
+                if (_mm_movemask_pd(overlap)) {  // rarely false: no branch per pair
+                    const __m128d dist = _mm_sqrt_pd(dd);
+                    const __m128d delta = _mm_and_pd(_mm_max_pd(_mm_sub_pd(R, dist), zero), overlap);
+                    const __m128d fmag = _mm_div_pd(_mm_mul_pd(kv, delta), dist);
+                    dsq = _mm_add_pd(dsq, _mm_mul_pd(delta, delta));
+                    c0 = _mm_mul_pd(fmag, r0);
+                    c1 = _mm_mul_pd(fmag, r1);
+                    if constexpr (Stress) {
+                        v00 = _mm_add_pd(v00, _mm_mul_pd(c0, r0));
+                        v01 = _mm_add_pd(v01, _mm_mul_pd(c0, r1));
+                        v11 = _mm_add_pd(v11, _mm_mul_pd(c1, r1));
+                    }
+                }
+                if constexpr (Scatter) {
+                    alignas(16) double a0[2], a1[2];
+                    _mm_store_pd(a0, c0);
+                    _mm_store_pd(a1, c1);
+                    scatter[2 * i0] += a0[0];
+                    scatter[2 * i0 + 1] += a1[0];
+                    scatter[2 * j0] -= a0[0];
+                    scatter[2 * j0 + 1] -= a1[0];
+                    scatter[2 * i1] += a0[1];
+                    scatter[2 * i1 + 1] += a1[1];
+                    scatter[2 * j1] -= a0[1];
+                    scatter[2 * j1 + 1] -= a1[1];
+                }
+                if constexpr (Out) {
+                    _mm_storeu_pd(out + 2 * q, _mm_unpacklo_pd(c0, c1));
+                    _mm_storeu_pd(out + 2 * q + 2, _mm_unpackhi_pd(c0, c1));
+                }
+            }
+            _mm_storeu_pd(deltaSqOut.data(), dsq);
+            _mm_storeu_pd(virOut[0].data(), v00);
+            _mm_storeu_pd(virOut[1].data(), v01);
+            _mm_storeu_pd(virOut[3].data(), v11);
+            return q;
+        }
+#endif
     };
     std::vector<double> m_c;                  // pair force vectors (c_q)_a at D q + a (threaded pass)
     std::vector<ChunkSum> m_chunkSums;

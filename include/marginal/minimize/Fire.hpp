@@ -96,17 +96,31 @@ FireResult fire(Obj& obj, VecX& x, const FireParams& prm, std::vector<FireBlock>
                 // in a fixed order: independent chains of additions (one chain is bound by
                 // the latency of an addition) that the compiler may vectorize, with the same
                 // result on every machine.
+                // (The lanes are named scalars: as an array indexed in an inner loop, GCC kept
+                // them on the stack.)
                 constexpr int kLanes = 4;
-                std::array<double, kLanes> Pl{}, ggl{}, vvl{};
                 const double* gp = gb.data();
                 const double* vp = vb.data();
                 const Index whole = bl.size - bl.size % kLanes;
-                for (Index i = 0; i < whole; i += kLanes)
-                    for (int l = 0; l < kLanes; ++l) {
-                        Pl[l] -= gp[i + l] * vp[i + l];
-                        ggl[l] += gp[i + l] * gp[i + l];
-                        vvl[l] += vp[i + l] * vp[i + l];
-                    }
+                double P0 = 0.0, P1 = 0.0, P2 = 0.0, P3 = 0.0, G0 = 0.0, G1 = 0.0, G2 = 0.0, G3 = 0.0;
+                double V0 = 0.0, V1 = 0.0, V2 = 0.0, V3 = 0.0;
+                for (Index i = 0; i < whole; i += kLanes) {
+                    const double g0 = gp[i], g1 = gp[i + 1], g2 = gp[i + 2], g3 = gp[i + 3];
+                    const double v0 = vp[i], v1 = vp[i + 1], v2 = vp[i + 2], v3 = vp[i + 3];
+                    P0 -= g0 * v0;
+                    P1 -= g1 * v1;
+                    P2 -= g2 * v2;
+                    P3 -= g3 * v3;
+                    G0 += g0 * g0;
+                    G1 += g1 * g1;
+                    G2 += g2 * g2;
+                    G3 += g3 * g3;
+                    V0 += v0 * v0;
+                    V1 += v1 * v1;
+                    V2 += v2 * v2;
+                    V3 += v3 * v3;
+                }
+                std::array<double, kLanes> Pl{P0, P1, P2, P3}, ggl{G0, G1, G2, G3}, vvl{V0, V1, V2, V3};
                 for (Index i = whole; i < bl.size; ++i) {
                     Pl[i - whole] -= gp[i] * vp[i];
                     ggl[i - whole] += gp[i] * gp[i];

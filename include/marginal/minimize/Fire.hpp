@@ -22,6 +22,10 @@
 #include <string>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "marginal/core/Check.hpp"
 #include "marginal/core/Types.hpp"
 
@@ -96,31 +100,39 @@ FireResult fire(Obj& obj, VecX& x, const FireParams& prm, std::vector<FireBlock>
                 // in a fixed order: independent chains of additions (one chain is bound by
                 // the latency of an addition) that the compiler may vectorize, with the same
                 // result on every machine.
-                // (The lanes are named scalars: as an array indexed in an inner loop, GCC kept
-                // them on the stack.)
                 constexpr int kLanes = 4;
                 const double* gp = gb.data();
                 const double* vp = vb.data();
                 const Index whole = bl.size - bl.size % kLanes;
-                double P0 = 0.0, P1 = 0.0, P2 = 0.0, P3 = 0.0, G0 = 0.0, G1 = 0.0, G2 = 0.0, G3 = 0.0;
-                double V0 = 0.0, V1 = 0.0, V2 = 0.0, V3 = 0.0;
-                for (Index i = 0; i < whole; i += kLanes) {
-                    const double g0 = gp[i], g1 = gp[i + 1], g2 = gp[i + 2], g3 = gp[i + 3];
-                    const double v0 = vp[i], v1 = vp[i + 1], v2 = vp[i + 2], v3 = vp[i + 3];
-                    P0 -= g0 * v0;
-                    P1 -= g1 * v1;
-                    P2 -= g2 * v2;
-                    P3 -= g3 * v3;
-                    G0 += g0 * g0;
-                    G1 += g1 * g1;
-                    G2 += g2 * g2;
-                    G3 += g3 * g3;
-                    V0 += v0 * v0;
-                    V1 += v1 * v1;
-                    V2 += v2 * v2;
-                    V3 += v3 * v3;
+                std::array<double, kLanes> Pl{}, ggl{}, vvl{};
+#if defined(__SSE2__)
+                {  // lanes (0, 1) and (2, 3) in SSE2 registers (as plain arrays GCC kept them on the stack)
+                    __m128d P01 = _mm_setzero_pd(), P23 = P01, G01 = P01, G23 = P01, V01 = P01, V23 = P01;
+                    for (Index i = 0; i < whole; i += kLanes) {
+                        const __m128d g01 = _mm_loadu_pd(gp + i), g23 = _mm_loadu_pd(gp + i + 2);
+                        const __m128d v01 = _mm_loadu_pd(vp + i), v23 = _mm_loadu_pd(vp + i + 2);
+                        P01 = _mm_sub_pd(P01, _mm_mul_pd(g01, v01));
+                        P23 = _mm_sub_pd(P23, _mm_mul_pd(g23, v23));
+                        G01 = _mm_add_pd(G01, _mm_mul_pd(g01, g01));
+                        G23 = _mm_add_pd(G23, _mm_mul_pd(g23, g23));
+                        V01 = _mm_add_pd(V01, _mm_mul_pd(v01, v01));
+                        V23 = _mm_add_pd(V23, _mm_mul_pd(v23, v23));
+                    }
+                    _mm_storeu_pd(Pl.data(), P01);
+                    _mm_storeu_pd(Pl.data() + 2, P23);
+                    _mm_storeu_pd(ggl.data(), G01);
+                    _mm_storeu_pd(ggl.data() + 2, G23);
+                    _mm_storeu_pd(vvl.data(), V01);
+                    _mm_storeu_pd(vvl.data() + 2, V23);
                 }
-                std::array<double, kLanes> Pl{P0, P1, P2, P3}, ggl{G0, G1, G2, G3}, vvl{V0, V1, V2, V3};
+#else
+                for (Index i = 0; i < whole; i += kLanes)
+                    for (int l = 0; l < kLanes; ++l) {
+                        Pl[l] -= gp[i + l] * vp[i + l];
+                        ggl[l] += gp[i + l] * gp[i + l];
+                        vvl[l] += vp[i + l] * vp[i + l];
+                    }
+#endif
                 for (Index i = whole; i < bl.size; ++i) {
                     Pl[i - whole] -= gp[i] * vp[i];
                     ggl[i - whole] += gp[i] * gp[i];

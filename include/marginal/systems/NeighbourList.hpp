@@ -83,8 +83,32 @@ public:
     /// pairs of particle i in ascending q: the in-pairs below pairStarts()[s], the row's
     /// own range, then the remaining in-pairs.
     const std::vector<Index>& pairStarts() const { return m_pairStart; }
-    const std::vector<Index>& inStarts() const { return m_inStart; }
-    const std::vector<Int>& inPairs() const { return m_inPairs; }
+    /// (Built on demand, by prepareInPairs(), which must be called, outside any parallel
+    /// region, before these are read: only the threaded force gather needs them.)
+    const std::vector<Index>& inStarts() const {
+        MARGINAL_CHECK(m_inValid, "neighbour list: inStarts() read before prepareInPairs()");
+        return m_inStart;
+    }
+    const std::vector<Int>& inPairs() const {
+        MARGINAL_CHECK(m_inValid, "neighbour list: inPairs() read before prepareInPairs()");
+        return m_inPairs;
+    }
+    /// The pairs (k, i) per row of particle i, ascending q: a counting sort of the pairs by
+    /// the row of their second member, stable in the pair order. Not thread-safe.
+    void prepareInPairs() {
+        if (m_inValid) return;
+        const Index n = static_cast<Index>(m_order.size());
+        const Index np = pairCount();
+        std::vector<Index> rowOf(n);
+        for (Index row = 0; row < n; ++row) rowOf[m_order[row]] = row;
+        m_inStart.assign(n + 1, 0);
+        for (Index q = 0; q < np; ++q) ++m_inStart[rowOf[m_second[q]] + 1];
+        for (Index row = 0; row < n; ++row) m_inStart[row + 1] += m_inStart[row];
+        m_inPairs.resize(np);
+        std::vector<Index> fill(m_inStart.begin(), m_inStart.end() - 1);
+        for (Index q = 0; q < np; ++q) m_inPairs[fill[rowOf[m_second[q]]]++] = static_cast<Int>(q);
+        m_inValid = true;
+    }
     /// Per pair and direction a, the shift (h n)_a to add to x_j - x_i (h the given,
     /// current cell matrix): shifts(cell)[a][q].
     const std::array<std::vector<double>, D>& shifts(const Cell<D>& cell) {
@@ -116,18 +140,27 @@ private:
         double dmax2 = 0.0;
         const Index n = x.cols();
         if (affine == 0.0) {  // the cell of the build (fixed-cell minimization)
-            // a maximum is exact in any order: the loop may be vectorized
+            // a maximum is exact in any order: four independent maxima (one is bound by the
+            // latency of the max), in a loop that may be vectorized
             const double* xp = x.data();
             const double* bp = m_xBuild.data();
-#pragma omp simd reduction(max : dmax2)
-            for (Index i = 0; i < n; ++i) {
-                double d2 = 0.0;
+            auto d2 = [&](Index i) {
+                double s2 = 0.0;
                 for (int a = 0; a < D; ++a) {
                     const double d = xp[D * i + a] - bp[D * i + a];
-                    d2 += d * d;
+                    s2 += d * d;
                 }
-                dmax2 = dmax2 > d2 ? dmax2 : d2;
-            }
+                return s2;
+            };
+            std::array<double, 4> m{};
+            const Index whole = n - n % 4;
+            for (Index i = 0; i < whole; i += 4)
+                for (int l = 0; l < 4; ++l) {
+                    const double v = d2(i + l);
+                    m[l] = m[l] > v ? m[l] : v;
+                }
+            for (Index i = whole; i < n; ++i) m[0] = std::max(m[0], d2(i));
+            dmax2 = std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
         } else {
             for (Index i = 0; i < n; ++i) {
                 const Vec<D> d = x.col(i) - A * m_xBuild.col(i);
@@ -144,6 +177,7 @@ private:
     Mat<D> m_hBuildInv;
     std::vector<Int> m_first, m_second, m_inPairs, m_order;
     std::vector<Index> m_pairStart, m_inStart;
+    bool m_inValid = false;
     std::array<std::vector<double>, D> m_images, m_shifts;  // integer lattice coordinates n; h n for m_hShift
     Mat<D> m_hShift;
     bool m_shiftsValid = false;
@@ -343,22 +377,11 @@ void NeighbourList<D>::build(const Cell<D>& cell, const PointsRef& x, const VecX
             }
     }
     m_order.resize(n);
-    std::vector<Index> rowOf(n);
     for (Index row = 0; row < n; ++row) {
         m_order[row] = static_cast<Int>(binItems[row]);
-        rowOf[binItems[row]] = row;
         for (Index p = m_pairStart[row]; p < m_pairStart[row + 1]; ++p) m_first[p] = m_order[row];
     }
-    // Pairs (k, i) per row of particle i, ascending q: a counting sort of the pairs by the
-    // row of their second member, stable in the pair order.
-    m_inStart.assign(n + 1, 0);
-    for (Index q = 0; q < np; ++q) ++m_inStart[rowOf[m_second[q]] + 1];
-    for (Index row = 0; row < n; ++row) m_inStart[row + 1] += m_inStart[row];
-    m_inPairs.resize(np);
-    {
-        std::vector<Index> fill(m_inStart.begin(), m_inStart.end() - 1);
-        for (Index q = 0; q < np; ++q) m_inPairs[fill[rowOf[m_second[q]]]++] = static_cast<Int>(q);
-    }
+    m_inValid = false;  // the in-pairs on demand (prepareInPairs)
     m_shiftsValid = false;
 
     m_xBuild = x;

@@ -104,6 +104,7 @@ public:
             // c in ascending q.
             m_c.resize(static_cast<std::size_t>(D * np));
             double* cp = m_c.data();  // raw pointer: stores through it cannot alias the sums
+            if (grad) m_list.prepareInPairs();  // before the parallel region
 #pragma omp parallel
             {
 #pragma omp for schedule(static)

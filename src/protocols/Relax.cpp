@@ -362,8 +362,10 @@ RelaxReport relaxFixedCellImpl(Packing<D>& p, const RelaxOptions& opt) {
         p.positions = Eigen::Map<const Points<D>>(x.data(), D, p.size());
         rep.iterations += fr.iterations;
         if (debugNewton())
-            fmt::print(stderr, "relax: FIRE stage {:.0e} p: {} iterations, max |force| {:.3e}, pressure {:.4e} [{:.1f} s]\n", rel,
-                       fr.iterations, fr.maxGradient, obj.state().pressure(), debugClock());
+            fmt::print(stderr, "relax: FIRE stage {:.0e} p: {} iterations, max |force| {:.3e}, pressure {} [{:.1f} s]\n", rel,
+                       fr.iterations, fr.maxGradient,
+                       rel > 0.0 ? fmt::format("{:.4e}", obj.state().pressure()) : std::string("not computed"),
+                       debugClock());
         if (rel == 0.0 || !opt.newton || fr.maxGradient < opt.forceTol) break;
         // Newton either finishes or leaves no trace: FIRE goes on from where it stopped, so
         // that a failed attempt cannot carry the packing into another basin.

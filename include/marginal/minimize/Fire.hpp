@@ -98,8 +98,8 @@ FireResult fire(Obj& obj, VecX& x, const FireParams& prm, std::vector<FireBlock>
                 // and the position update (x += v dt).
                 // The sums in kLanes fixed lanes (entry i in lane i mod kLanes), combined
                 // in a fixed order: independent chains of additions (one chain is bound by
-                // the latency of an addition) that the compiler may vectorize, with the same
-                // result on every machine.
+                // the latency of an addition), in SSE2 registers where there are any, with the
+                // same result on every machine.
                 constexpr int kLanes = 4;
                 const double* gp = gb.data();
                 const double* vp = vb.data();

@@ -152,15 +152,13 @@ private:
                 }
                 return s2;
             };
+            auto larger = [](double a, double b) { return a > b ? a : b; };
             std::array<double, 4> m{};
             const Index whole = n - n % 4;
             for (Index i = 0; i < whole; i += 4)
-                for (int l = 0; l < 4; ++l) {
-                    const double v = d2(i + l);
-                    m[l] = m[l] > v ? m[l] : v;
-                }
-            for (Index i = whole; i < n; ++i) m[0] = std::max(m[0], d2(i));
-            dmax2 = std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
+                for (int l = 0; l < 4; ++l) m[l] = larger(m[l], d2(i + l));
+            for (Index i = whole; i < n; ++i) m[0] = larger(m[0], d2(i));
+            dmax2 = larger(larger(m[0], m[1]), larger(m[2], m[3]));
         } else {
             for (Index i = 0; i < n; ++i) {
                 const Vec<D> d = x.col(i) - A * m_xBuild.col(i);

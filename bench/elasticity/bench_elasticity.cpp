@@ -34,6 +34,7 @@
 
 #include "marginal/io/SystemFile.hpp"
 #include "marginal/linear/Elasticity.hpp"
+#include "marginal/linear/LinearResponse.hpp"
 
 extern "C" {
 // OpenBLAS's introspection API (cblas.h of libopenblas); declared here so the program
@@ -213,32 +214,61 @@ int compare(const std::string& in, int repeat, bool json) {
     nlohmann::json orderings;
     {
         const SparseMat& A = res.hessian.blocks.Kpp;
-        for (auto [name, o] : {std::pair{"amd", SparseCholesky::Ordering::Amd},
-                               std::pair{"metis", SparseCholesky::Ordering::Metis},
-                               std::pair{"best", SparseCholesky::Ordering::Best}}) {
+        // analyze (by `how`), then factorize, each timed in wall and CPU seconds
+        auto probe = [&](const char* name, auto&& how) {
             SparseCholesky ch;
             const double w0 = now(), c0 = cpuNow();
-            ch.analyze(A, o);
+            nlohmann::json extra = how(ch);
             const double wa = now() - w0, ca = cpuNow() - c0;
             const double w1 = now(), c1 = cpuNow();
             ch.factorize(A);
-            orderings[name] = {{"analyze_wall", wa}, {"analyze_cpu", ca}, {"factorize_wall", now() - w1},
-                               {"factorize_cpu", cpuNow() - c1}, {"flops", ch.stats().flops},
-                               {"nnzL", ch.stats().nnzL}};
-        }
-        // METIS on the node graph, given to CHOLMOD (CHOLMOD_GIVEN), then factorized
-        SparseCholesky ch;
-        const double w0 = now(), c0 = cpuNow();
-        const auto perm = nodeGraphMetis(A, 2);
-        const double wm = now() - w0, cmet = cpuNow() - c0;
-        ch.analyze(A, perm);
-        const double wa = now() - w0, ca = cpuNow() - c0;
-        const double w1 = now(), c1 = cpuNow();
-        ch.factorize(A);
-        orderings["metis_node_graph"] = {{"metis_wall", wm}, {"metis_cpu", cmet}, {"analyze_wall", wa},
-                                         {"analyze_cpu", ca}, {"factorize_wall", now() - w1},
-                                         {"factorize_cpu", cpuNow() - c1}, {"flops", ch.stats().flops},
-                                         {"nnzL", ch.stats().nnzL}};
+            nlohmann::json j = {{"analyze_wall", wa}, {"analyze_cpu", ca}, {"factorize_wall", now() - w1},
+                                {"factorize_cpu", cpuNow() - c1}, {"flops", ch.stats().flops},
+                                {"nnzL", ch.stats().nnzL}};
+            j.update(extra);
+            orderings[name] = j;
+        };
+        // CHOLMOD's orderings on the DOF graph
+        for (auto [name, o] : {std::pair{"amd", SparseCholesky::Ordering::Amd},
+                               std::pair{"metis", SparseCholesky::Ordering::Metis},
+                               std::pair{"best", SparseCholesky::Ordering::Best}})
+            probe(name, [&, o = o](SparseCholesky& ch) {
+                ch.analyze(A, o);
+                return nlohmann::json::object();
+            });
+        // METIS on the node graph, given to CHOLMOD (CHOLMOD_GIVEN)
+        probe("metis_node_graph", [&](SparseCholesky& ch) {
+            const double w0 = now(), c0 = cpuNow();
+            const auto perm = nodeGraphMetis(A, 2);
+            nlohmann::json m = {{"metis_wall", now() - w0}, {"metis_cpu", cpuNow() - c0}};
+            ch.analyze(A, perm);
+            return m;
+        });
+        // AMD and the geometric nested dissection (node coordinates) on the node graph
+        const auto coords = nodeCoordinates(terms, res.hessian.map);
+        for (auto [name, o] : {std::pair{"amd_nodes", SparseCholesky::Ordering::Amd},
+                               std::pair{"geometric", SparseCholesky::Ordering::Geometric}})
+            probe(name, [&, o = o](SparseCholesky& ch) {
+                ch.analyze(A, o, 2, &coords);
+                return nlohmann::json::object();
+            });
+        // CHOLMOD's own OpenMP regions (num_threads(4) in Debian's build) as built against
+        // serial, the same analysis factorized alternately, fastest of each kept
+        SparseCholesky cf;
+        cf.analyze(A, SparseCholesky::Ordering::Amd, 2);
+        cf.factorize(A);  // first touch of the factor's memory, not timed
+        double asBuilt = 1e300, serial = 1e300;
+        for (int r = 0; r < std::max(repeat, 3); ++r)
+            for (auto t : {SparseCholesky::CholmodThreads::AsBuilt, SparseCholesky::CholmodThreads::Serial}) {
+                cf.setCholmodThreads(t);
+                const double f0 = now();
+                cf.factorize(A);
+                const double f = now() - f0;
+                double& best = t == SparseCholesky::CholmodThreads::AsBuilt ? asBuilt : serial;
+                best = std::min(best, f);
+            }
+        orderings["cholmod_openmp"] = {{"as_built_factorize_min", asBuilt}, {"serial_factorize_min", serial},
+                                       {"auto_is_serial", omp_get_max_threads() < 4}};
     }
     const MatX Ce = er.schur.topLeftCorner(kVoigt<2>, kVoigt<2>);
     const MatX Cm = res.C;
@@ -304,6 +334,8 @@ int compare(const std::string& in, int repeat, bool json) {
             "factorize after METIS {:.3f} s (cpu {:.3f})\n"
             "probe              METIS on the node graph: analyze {:.3f} s (cpu {:.3f}), flops {:.4g}, nnz(L) {:.4g}\n"
             "CHOLMOD flops      AMD {:.4g}, METIS {:.4g}; used {} ({:.4g} flops, nnz(L) {:.4g}; Eigen nnz(L) {:.4g})\n"
+            "probe              node graph: AMD analyze {:.3f} + factorize {:.3f} s ({:.4g} flops); geometric analyze {:.3f} + factorize {:.3f} s ({:.4g} flops)\n"
+            "CHOLMOD OpenMP     refactorization (AMD), fastest of {}: regions as built (4 threads) {:.3f} s, serial {:.3f} s: {:.2f}x (used: {})\n"
             "achieved           {:.2f} GFLOP/s in the numeric factorization\n"
             "C (marginal)       [{:.10g} {:.10g} {:.10g}; {:.10g} {:.10g}; {:.10g}]\n"
             "max |C_e - C_m| / max|C| = {:.3g} (G_simple_shear {:.3g})  -> {}\n"
@@ -323,7 +355,16 @@ int compare(const std::string& in, int repeat, bool json) {
             orderings["metis_node_graph"]["analyze_cpu"].get<double>(),
             orderings["metis_node_graph"]["flops"].get<double>(), orderings["metis_node_graph"]["nnzL"].get<double>(),
             cs.flopsAmd, cs.flopsMetis,
-            cs.ordering, cs.flops, cs.nnzL, er.nnzL, cs.flops / cs.factorSeconds * 1e-9, Cm(0, 0), Cm(0, 1),
+            cs.ordering, cs.flops, cs.nnzL, er.nnzL, orderings["amd_nodes"]["analyze_wall"].get<double>(),
+            orderings["amd_nodes"]["factorize_wall"].get<double>(), orderings["amd_nodes"]["flops"].get<double>(),
+            orderings["geometric"]["analyze_wall"].get<double>(), orderings["geometric"]["factorize_wall"].get<double>(),
+            orderings["geometric"]["flops"].get<double>(), std::max(repeat, 3),
+            orderings["cholmod_openmp"]["as_built_factorize_min"].get<double>(),
+            orderings["cholmod_openmp"]["serial_factorize_min"].get<double>(),
+            orderings["cholmod_openmp"]["as_built_factorize_min"].get<double>() /
+                orderings["cholmod_openmp"]["serial_factorize_min"].get<double>(),
+            orderings["cholmod_openmp"]["auto_is_serial"].get<bool>() ? "serial" : "as built",
+            cs.flops / cs.factorSeconds * 1e-9, Cm(0, 0), Cm(0, 1),
             Cm(0, 2), Cm(1, 1), Cm(1, 2), Cm(2, 2), diffC, diffGs, ok ? "EQUAL" : "MISMATCH", peakRssGiB());
     }
     if (!ok) {

@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include <cholmod.h>
+#include <omp.h>
 
 #include "marginal/linear/GeometricDissection.hpp"
 
@@ -16,6 +17,26 @@ namespace {
 double now() {
     return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
+
+// CHOLMOD's OpenMP regions run serially (SparseCholesky.hpp, CholmodThreads): every OpenMP
+// region started inside the guard is inactive (max-active-levels 0); the setting is restored
+// on exit. Inside a parallel region (where nested regions are inactive anyway) it does nothing.
+class SerialOpenMp {
+public:
+    explicit SerialOpenMp(bool on)
+        : m_active(on && !omp_in_parallel()), m_levels(m_active ? omp_get_max_active_levels() : 0) {
+        if (m_active) omp_set_max_active_levels(0);
+    }
+    ~SerialOpenMp() {
+        if (m_active) omp_set_max_active_levels(m_levels);
+    }
+    SerialOpenMp(const SerialOpenMp&) = delete;
+    SerialOpenMp& operator=(const SerialOpenMp&) = delete;
+
+private:
+    bool m_active;
+    int m_levels;
+};
 
 // A non-owning cholmod_sparse view of an Eigen upper-triangle matrix.
 cholmod_sparse viewUpper(const SparseMat& A) {
@@ -318,7 +339,17 @@ bool SparseCholesky::factorize(const SparseMat& upper, double shift) {
     cholmod_sparse A = viewUpper(upper);
     const double t0 = now();
     double beta[2] = {shift, 0.0};
-    cholmod_factorize_p(&A, beta, nullptr, 0, m_impl->L, &c);
+    {
+#ifdef CHOLMOD_OMP_NUM_THREADS
+        constexpr int kCholmodThreads = CHOLMOD_OMP_NUM_THREADS;
+#else
+        constexpr int kCholmodThreads = 4;
+#endif
+        const bool serial = m_cholmodThreads == CholmodThreads::Serial ||
+                            (m_cholmodThreads == CholmodThreads::Auto && omp_get_max_threads() < kCholmodThreads);
+        const SerialOpenMp guard(serial);
+        cholmod_factorize_p(&A, beta, nullptr, 0, m_impl->L, &c);
+    }
     m_stats.factorSeconds = now() - t0;
     // LL^T: any non-positive pivot stops the factorization (minor < n). LDL^T: negative
     // pivots are fine, a zero (or NaN) pivot is not.

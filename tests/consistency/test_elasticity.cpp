@@ -7,6 +7,7 @@
 //  - the PD network of a packing has the packing's moduli without pre-stress;
 //  - G_simple_shear = C33 + (3 sigma_yy - sigma_xx)/4 (docs/theory-elasticity.md);
 //  - body-force response and non-affine fields solve the unpinned equations;
+//  - CHOLMOD's OpenMP regions as built or serial: the same factor bit for bit;
 //  - the finite-strain route on a jammed N = 256 packing (Slow: several minimizations).
 #include <algorithm>
 #include <array>
@@ -16,6 +17,7 @@
 
 #include <Eigen/SparseCholesky>
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include "marginal/io/SystemFile.hpp"
 #include "marginal/linear/Elasticity.hpp"
@@ -180,6 +182,30 @@ TEST(Elasticity, GeometricNestedDissectionOnALattice) {
     const auto rootSize = std::count(sets.begin(), sets.end(), root);
     EXPECT_GE(rootSize, 64);
     EXPECT_LE(rootSize, 2 * 64 + 2);
+}
+
+// CHOLMOD's own OpenMP regions (4 threads as built) and the serial guard give the same
+// factor bit for bit (they copy and scatter into distinct entries), and the guard leaves
+// the OpenMP setting as it found it. The 64 x 64 lattice has supernodes large enough for
+// CHOLMOD to start its regions.
+TEST(Elasticity, CholmodOpenMpRegionsSerialOrAsBuiltGiveTheSameBits) {
+    const auto terms = termsOf(triangularLattice(64, 64));
+    const auto red = assemble<2>(terms, StrainColumns<2>::voigtAndSimpleShear(), AssembleOptions{});
+    const SparseMat& K = red.blocks.Kpp;
+    const int levels = omp_get_max_active_levels();
+    std::vector<MatX> x;
+    for (auto t : {SparseCholesky::CholmodThreads::AsBuilt, SparseCholesky::CholmodThreads::Serial,
+                   SparseCholesky::CholmodThreads::Auto}) {
+        SparseCholesky ch;
+        ch.setCholmodThreads(t);
+        ch.analyze(K, SparseCholesky::Ordering::Amd, 2);
+        ASSERT_TRUE(ch.factorize(K));
+        EXPECT_EQ(omp_get_max_active_levels(), levels);
+        x.push_back(ch.solve(red.blocks.Kpe));
+    }
+    EXPECT_EQ(x[0], x[1]);
+    EXPECT_EQ(x[0], x[2]);
+    EXPECT_GT(x[0].cwiseAbs().maxCoeff(), 0.0);
 }
 
 TEST(Elasticity, UnstableIsostaticPacking) {

@@ -17,6 +17,13 @@
 // For a Hessian the orderings are cheaper on the node graph (blockSize = D): METIS on the
 // DOF graph of an N = 67712 packing took 1.4 s, longer than the factorization.
 //
+// NOTE: Debian's CHOLMOD 3.0 is built with OpenMP and runs the copy and scatter loops of
+// its supernodal factorization with num_threads(4) (CHOLMOD_OMP_NUM_THREADS), whatever
+// OMP_NUM_THREADS says. With fewer OpenMP threads allowed than that (the default on this
+// project's 2-core machine, and OMP_NUM_THREADS=1), factorize() runs those regions
+// serially (CholmodThreads::Auto): 1.5-1.7x faster factorizations measured here
+// (docs/bench-elasticity.md). The dense supernode work keeps OpenBLAS's threads.
+//
 // A failed factorization (matrix not positive definite) or a tiny reciprocal pivot
 // ratio (rcond) is reported through `ok()` / `rcond()`, never hidden: callers turn it
 // into a "floppy" report.
@@ -68,6 +75,10 @@ public:
     /// time on the measured machine (SparseCholesky.cpp, kNestedDissectionFlops).
     enum class Ordering { Best, Amd, Metis, Geometric };
     enum class Kind { Cholesky, LDLT };
+    /// CHOLMOD's own OpenMP regions during factorize(): Auto = serial when fewer OpenMP
+    /// threads are allowed (omp_get_max_threads) than CHOLMOD's fixed 4, else as built;
+    /// Serial and AsBuilt force one or the other (the benchmark compares them).
+    enum class CholmodThreads { Auto, Serial, AsBuilt };
 
     explicit SparseCholesky(Kind kind = Kind::Cholesky);
     ~SparseCholesky();
@@ -97,6 +108,8 @@ public:
         return factorize(upper);
     }
 
+    void setCholmodThreads(CholmodThreads t) { m_cholmodThreads = t; }
+
     Kind kind() const { return m_kind; }
     bool ok() const { return m_ok; }
     /// Reciprocal condition estimate from the pivots: (min / max diag L)^2 for LL^T,
@@ -120,6 +133,7 @@ private:
     struct Impl;
     std::unique_ptr<Impl> m_impl;
     Kind m_kind;
+    CholmodThreads m_cholmodThreads = CholmodThreads::Auto;
     bool m_ok = false;
     double m_rcond = 0.0;
     Index m_n = 0;

@@ -103,8 +103,10 @@ ElasticityResult<D> elasticity(const InteractionTerms<D>& terms, const Elasticit
     }
 
     const double ts = now();
-    const MatX& X = resp.strainSolution();  // K_pp^-1 K_pe  [n, m]
-    const MatX schur = (H.Kee - H.Kpe.transpose() * X) / H.volume;
+    // non-affine fields wanted: the full solve X = K_pp^-1 K_pe [n, m] (cached), else only
+    // its forward half (strainQuadraticForm)
+    if (opt.keepNonAffine) resp.strainSolution();
+    const MatX schur = (H.Kee - resp.strainQuadraticForm()) / H.volume;
     res.C = schur.topLeftCorner(nv, nv);
     res.C = 0.5 * (res.C + res.C.transpose()).eval();  // symmetric to rounding (eval: no aliasing)
     res.G_simple_shear = schur(nv, nv);
@@ -116,7 +118,7 @@ ElasticityResult<D> elasticity(const InteractionTerms<D>& terms, const Elasticit
         res.G = res.C.bottomRightCorner(3, 3).trace() / 3.0;
     }
     if (opt.keepNonAffine) {
-        res.nonAffine = -X;
+        res.nonAffine = -resp.strainSolution();
         for (Index a = 0; a < strains.size(); ++a) res.nonAffineFields.push_back(resp.nonAffine(a));
     }
     res.solveSeconds = now() - ts;

@@ -46,6 +46,15 @@ const MatX& LinearResponse<D>::strainSolution() const {
 }
 
 template <int D>
+MatX LinearResponse<D>::strainQuadraticForm() const {
+    MARGINAL_CHECK(m_rigid, "linear response: K_pp is not positive definite (floppy system)");
+    const MatX& Kpe = m_hessian.blocks.Kpe;
+    if (m_haveStrainSolution) return Kpe.transpose() * m_strainSolution;
+    const MatX Y = m_chol->solveForward(Kpe);
+    return Y.transpose() * Y;
+}
+
+template <int D>
 Points<D> LinearResponse<D>::expand(const VecX& reduced) const {
     MARGINAL_CHECK(reduced.size() == m_hessian.map.nDofs, "linear response: reduced vector has {} entries, expected {}",
                    reduced.size(), m_hessian.map.nDofs);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <algorithm>
 #include <cstring>
+#include <initializer_list>
 
 #include <cholmod.h>
 #include <omp.h>
@@ -387,17 +388,36 @@ Inertia SparseCholesky::inertia(double zeroTol) const {
     return in;
 }
 
-MatX SparseCholesky::solve(const MatX& B) const {
-    MARGINAL_CHECK(m_ok, "Cholesky: solve() without a successful factorization");
-    MARGINAL_CHECK(B.rows() == m_n, "Cholesky: right-hand side has {} rows, expected {}", B.rows(), m_n);
-    if (B.cols() == 0) return MatX(m_n, 0);
-    auto& c = m_impl->c;
+namespace {
+// B through CHOLMOD's solve `systems` in turn (CHOLMOD_A: A^-1 B; CHOLMOD_P then CHOLMOD_L:
+// L^-1 P B), as a dense [n, k] matrix.
+MatX applySystems(cholmod_factor* L, cholmod_common& c, const MatX& B, std::initializer_list<int> systems) {
+    if (B.cols() == 0) return MatX(B.rows(), 0);
     cholmod_dense b = viewDense(B);
-    cholmod_dense* x = cholmod_solve(CHOLMOD_A, m_impl->L, &b, &c);
-    MARGINAL_CHECK(x != nullptr, "CHOLMOD solve failed (status {})", c.status);
+    cholmod_dense* x = nullptr;
+    for (int sys : systems) {
+        cholmod_dense* y = cholmod_solve(sys, L, x ? x : &b, &c);
+        if (x) cholmod_free_dense(&x, &c);
+        MARGINAL_CHECK(y != nullptr, "CHOLMOD solve (system {}) failed (status {})", sys, c.status);
+        x = y;
+    }
     MatX X = Eigen::Map<const MatX>(static_cast<double*>(x->x), B.rows(), B.cols());
     cholmod_free_dense(&x, &c);
     return X;
+}
+}  // namespace
+
+MatX SparseCholesky::solve(const MatX& B) const {
+    MARGINAL_CHECK(m_ok, "Cholesky: solve() without a successful factorization");
+    MARGINAL_CHECK(B.rows() == m_n, "Cholesky: right-hand side has {} rows, expected {}", B.rows(), m_n);
+    return applySystems(m_impl->L, m_impl->c, B, {CHOLMOD_A});
+}
+
+MatX SparseCholesky::solveForward(const MatX& B) const {
+    MARGINAL_CHECK(m_ok, "Cholesky: solveForward() without a successful factorization");
+    MARGINAL_CHECK(m_impl->L->is_ll, "Cholesky: solveForward() needs an LL^T factor (this one is LDL^T)");
+    MARGINAL_CHECK(B.rows() == m_n, "Cholesky: right-hand side has {} rows, expected {}", B.rows(), m_n);
+    return applySystems(m_impl->L, m_impl->c, B, {CHOLMOD_P, CHOLMOD_L});
 }
 
 VecX SparseCholesky::solve(const VecX& b) const {

@@ -8,6 +8,7 @@
 //  - G_simple_shear = C33 + (3 sigma_yy - sigma_xx)/4 (docs/theory-elasticity.md);
 //  - body-force response and non-affine fields solve the unpinned equations;
 //  - CHOLMOD's OpenMP regions as built or serial: the same factor bit for bit;
+//  - the forward half of the solve gives the full solve's Schur complement;
 //  - the finite-strain route on a jammed N = 256 packing (Slow: several minimizations).
 #include <algorithm>
 #include <array>
@@ -206,6 +207,30 @@ TEST(Elasticity, CholmodOpenMpRegionsSerialOrAsBuiltGiveTheSameBits) {
     EXPECT_EQ(x[0], x[1]);
     EXPECT_EQ(x[0], x[2]);
     EXPECT_GT(x[0].cwiseAbs().maxCoeff(), 0.0);
+}
+
+// The forward half of the solve (Y = L^-1 P K_pe, Y^T Y) gives the quadratic form
+// K_pe^T K_pp^-1 K_pe of the full solve, exactly symmetric; C is the same whether the
+// non-affine fields are kept (full solve) or not (forward half only).
+TEST(Elasticity, ForwardHalfSolveGivesTheSchurComplement) {
+    const auto terms = termsOfFile(reference("packing-N128-p1e-3.txt"));
+    LinearResponse<2> resp(terms, StrainColumns<2>::voigtAndSimpleShear());
+    ASSERT_TRUE(resp.rigid());
+    const MatX forward = resp.strainQuadraticForm();
+    const MatX& Kpe = resp.hessian().blocks.Kpe;
+    const MatX full = Kpe.transpose() * resp.solveReduced(Kpe);
+    EXPECT_EQ(forward, forward.transpose());
+    EXPECT_LT((forward - full).cwiseAbs().maxCoeff(), 1e-12 * full.cwiseAbs().maxCoeff());
+    ElasticityOptions keep;
+    keep.keepNonAffine = true;
+    const auto a = elasticity<2>(terms), b = elasticity<2>(terms, keep);
+    EXPECT_LT((a.C - b.C).cwiseAbs().maxCoeff(), 1e-12 * a.C.cwiseAbs().maxCoeff());
+    EXPECT_NEAR(a.G_simple_shear, b.G_simple_shear, 1e-12 * a.C.cwiseAbs().maxCoeff());
+    // an LDL^T factor has no forward half of this form
+    SparseCholesky ldlt(SparseCholesky::Kind::LDLT);
+    ldlt.analyze(resp.hessian().blocks.Kpp);
+    ASSERT_TRUE(ldlt.factorize(resp.hessian().blocks.Kpp));
+    EXPECT_THROW(ldlt.solveForward(Kpe), Error);
 }
 
 TEST(Elasticity, UnstableIsostaticPacking) {

@@ -49,6 +49,9 @@ public:
     MatX solveReduced(const MatX& B) const;
     /// K_pp^-1 K_pe [n, m] (computed on first use, then cached).
     const MatX& strainSolution() const;
+    /// K_pe^T K_pp^-1 K_pe [m, m]: from the cached strain solution if there is one, else
+    /// from the forward half of the solve alone (Y^T Y, Y = L^-1 P K_pe; half the work).
+    MatX strainQuadraticForm() const;
 
     /// Displacement field [D, N] answering the body forces [D, N]; `netForce` (if given)
     /// receives the mean force that was removed.

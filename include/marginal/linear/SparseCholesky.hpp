@@ -126,6 +126,10 @@ public:
     /// Solve A X = B for all columns of B at once.
     MatX solve(const MatX& B) const;
     VecX solve(const VecX& b) const;
+    /// The forward half of the solve, LL^T only: Y = L^-1 P B, so that
+    /// B^T A^-1 B = Y^T Y (P A P^T = L L^T). Half the work of solve() when only the quadratic
+    /// form is wanted (a Schur complement), and symmetric by construction.
+    MatX solveForward(const MatX& B) const;
 
 private:
     void finishAnalysis(double t0);

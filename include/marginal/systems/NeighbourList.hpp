@@ -180,6 +180,22 @@ private:
     Mat<D> m_hShift;
     bool m_shiftsValid = false;
     Index m_rebuilds = 0;
+
+    // Working arrays of build(), kept between builds so that a rebuild allocates nothing
+    // once the sizes have settled (a FIRE run rebuilds the list a few hundred times).
+    struct Entry {
+        Int j;
+        std::array<double, D> image;
+    };
+    struct Scratch {
+        Points<D> s, w, sb, xb, wb;
+        VecX rb;
+        std::vector<Index> binOf, binStart, binItems, fill, rowCount, blockBegin;
+        std::vector<std::array<Index, D>> coord;
+        std::vector<std::vector<Entry>> buffers;  // per thread, used up to `used`
+        std::vector<std::size_t> used;
+    };
+    Scratch m_scratch;
 };
 
 template <int D>
@@ -205,9 +221,19 @@ void NeighbourList<D>::build(const Cell<D>& cell, const PointsRef& x, const VecX
     }
     const Mat<D> h = cell.matrix();
     const Mat<D> hinv = cell.inverse();
-    Points<D> s(D, n), w(D, n);
-    std::vector<Index> binOf(n), binStart(nbins + 1, 0), binItems(n);
-    std::vector<std::array<Index, D>> coord(n);
+    Scratch& S = m_scratch;
+    Points<D>& s = S.s;
+    Points<D>& w = S.w;
+    s.resize(D, n);
+    w.resize(D, n);
+    std::vector<Index>& binOf = S.binOf;
+    std::vector<Index>& binStart = S.binStart;
+    std::vector<Index>& binItems = S.binItems;
+    std::vector<std::array<Index, D>>& coord = S.coord;
+    binOf.resize(n);
+    binStart.assign(nbins + 1, 0);
+    binItems.resize(n);
+    coord.resize(n);
     for (Index i = 0; i < n; ++i) {
         const Vec<D> u = hinv * x.col(i);
         Index b = 0;
@@ -227,14 +253,21 @@ void NeighbourList<D>::build(const Cell<D>& cell, const PointsRef& x, const VecX
     }
     for (Index b = 0; b < nbins; ++b) binStart[b + 1] += binStart[b];
     {
-        std::vector<Index> fill(binStart.begin(), binStart.end() - 1);
+        std::vector<Index>& fill = S.fill;
+        fill.assign(binStart.begin(), binStart.end() - 1);
         for (Index i = 0; i < n; ++i) binItems[fill[binOf[i]]++] = i;  // ascending within a bin
     }
 
     // Positions (fractional, wrapped) and radii in bin order: candidates are read from
     // contiguous memory.
-    Points<D> sb(D, n), xb(D, n), wb(D, n);
-    VecX rb(n);
+    Points<D>& sb = S.sb;
+    Points<D>& xb = S.xb;
+    Points<D>& wb = S.wb;
+    VecX& rb = S.rb;
+    sb.resize(D, n);
+    xb.resize(D, n);
+    wb.resize(D, n);
+    rb.resize(n);
     for (Index k = 0; k < n; ++k) {
         sb.col(k) = s.col(binItems[k]);
         xb.col(k) = h * sb.col(k);  // Cartesian, wrapped
@@ -272,16 +305,13 @@ void NeighbourList<D>::build(const Cell<D>& cell, const PointsRef& x, const VecX
         }
     }
 
-    struct Entry {
-        Int j;
-        std::array<double, D> image;
-    };
     // Rows (the pairs of particle i = binItems[k] found from its row k) in contiguous
-    // blocks of k per thread, each thread its own buffer; the content of a row does not
-    // depend on the thread count.
-    std::vector<Index> rowCount(n + 1, 0);
-    std::vector<std::vector<Entry>> buffers;
-    std::vector<Index> blockBegin;
+    // blocks of k per thread, each thread its own buffer (entries [0, used)); the content
+    // of a row does not depend on the thread count.
+    std::vector<Index>& rowCount = S.rowCount;
+    rowCount.assign(n + 1, 0);
+    std::vector<std::vector<Entry>>& buffers = S.buffers;
+    std::vector<Index>& blockBegin = S.blockBegin;
 #pragma omp parallel
     {
 #ifdef _OPENMP
@@ -291,15 +321,23 @@ void NeighbourList<D>::build(const Cell<D>& cell, const PointsRef& x, const VecX
 #endif
 #pragma omp single
         {
-            buffers.resize(T);
+            if (static_cast<int>(buffers.size()) < T) buffers.resize(T);
+            S.used.assign(T, 0);
             blockBegin.resize(T + 1);
             for (int k = 0; k <= T; ++k) blockBegin[k] = n * k / T;
         }
         auto& buf = buffers[t];
-        buf.reserve(static_cast<std::size_t>(6 * (blockBegin[t + 1] - blockBegin[t])));
+        std::size_t used = 0;
+        Index lastBin = -1;
+        std::vector<Index> nbrBin(stencil.size());
+        std::vector<Vec<D>> nbrImage(stencil.size());
+        // room for `more` entries past `used` (grows only while the sizes settle)
+        auto room = [&](std::size_t more) {
+            if (used + more > buf.size()) buf.resize(std::max(2 * buf.size(), used + more + 1024));
+        };
         for (Index row = blockBegin[t]; row < blockBegin[t + 1]; ++row) {
             const Index i = binItems[row];
-            const std::size_t rowStart = buf.size();
+            const std::size_t rowStart = used;
             const Vec<D> si = sb.col(row), xi = xb.col(row), wi = wb.col(row);
             const double ri = rb[row] + m_skin;
             // candidates k in [k0, k1) of one bin, with the bin's periodic image m. A pair
@@ -307,15 +345,18 @@ void NeighbourList<D>::build(const Cell<D>& cell, const PointsRef& x, const VecX
             // image is n = m_j - w_j + w_i, exact in integers.
             auto scan = [&](Index k0, Index k1, const Vec<D>& m) {
                 if (half) {
+                    // every candidate is written, and kept (used advances) only if it is
+                    // within the cutoff: no branch on the outcome, which is a coin toss
+                    room(static_cast<std::size_t>(k1 - k0));
+                    Entry* out = buf.data();
                     const Vec<D> base = h * m - xi;
                     for (Index k = k0; k < k1; ++k) {
                         const Vec<D> r = xb.col(k) + base;
                         const double cut = ri + rb[k];
-                        if (r.squaredNorm() < cut * cut) {
-                            Entry e{static_cast<Int>(binItems[k]), {}};
-                            for (int a = 0; a < D; ++a) e.image[a] = m[a] - wb(a, k) + wi[a];
-                            buf.push_back(e);
-                        }
+                        Entry& e = out[used];
+                        e.j = static_cast<Int>(binItems[k]);
+                        for (int a = 0; a < D; ++a) e.image[a] = m[a] - wb(a, k) + wi[a];
+                        used += r.squaredNorm() < cut * cut;
                     }
                     return;
                 }
@@ -331,32 +372,40 @@ void NeighbourList<D>::build(const Cell<D>& cell, const PointsRef& x, const VecX
                     const double cut = ri + rb[k];
                     const Index j = binItems[k];
                     if (j > i && r.squaredNorm() < cut * cut) {
-                        Entry e{static_cast<Int>(j), {}};
+                        room(1);
+                        Entry& e = buf[used++];
+                        e.j = static_cast<Int>(j);
                         for (int a = 0; a < D; ++a) e.image[a] = mj[a] - wb(a, k) + wi[a];
-                        buf.push_back(e);
                     }
                 }
             };
             if (half) scan(row + 1, binStart[binOf[i] + 1], Vec<D>::Zero());
-            for (const auto& o : stencil) {
-                Index b = 0;
-                Vec<D> m;  // the bin's periodic image
-                for (int a = D - 1; a >= 0; --a) {
-                    Index ka = coord[i][a] + o[a];
-                    m[a] = 0.0;
-                    if (ka < 0) {
-                        ka += nb[a];
-                        m[a] = -1.0;
-                    } else if (ka >= nb[a]) {
-                        ka -= nb[a];
-                        m[a] = 1.0;
+            // the stencil's bins and their periodic images, once per bin (rows go bin by bin)
+            if (binOf[i] != lastBin) {
+                lastBin = binOf[i];
+                for (std::size_t o = 0; o < stencil.size(); ++o) {
+                    Index b = 0;
+                    Vec<D>& m = nbrImage[o];
+                    for (int a = D - 1; a >= 0; --a) {
+                        Index ka = coord[i][a] + stencil[o][a];
+                        m[a] = 0.0;
+                        if (ka < 0) {
+                            ka += nb[a];
+                            m[a] = -1.0;
+                        } else if (ka >= nb[a]) {
+                            ka -= nb[a];
+                            m[a] = 1.0;
+                        }
+                        b = b * nb[a] + ka;
                     }
-                    b = b * nb[a] + ka;
+                    nbrBin[o] = b;
                 }
-                scan(binStart[b], binStart[b + 1], m);
             }
-            rowCount[row + 1] = static_cast<Index>(buf.size() - rowStart);
+            for (std::size_t o = 0; o < stencil.size(); ++o)
+                scan(binStart[nbrBin[o]], binStart[nbrBin[o] + 1], nbrImage[o]);
+            rowCount[row + 1] = static_cast<Index>(used - rowStart);
         }
+        S.used[t] = used;
     }
     m_pairStart.assign(n + 1, 0);
     for (Index i = 0; i < n; ++i) m_pairStart[i + 1] = m_pairStart[i] + rowCount[i + 1];
@@ -367,8 +416,9 @@ void NeighbourList<D>::build(const Cell<D>& cell, const PointsRef& x, const VecX
     for (int a = 0; a < D; ++a) m_images[a].resize(np);
     {
         Index q = 0;
-        for (const auto& buf : buffers)
-            for (const auto& e : buf) {
+        for (std::size_t t = 0; t < S.used.size(); ++t)
+            for (std::size_t u = 0; u < S.used[t]; ++u) {
+                const Entry& e = buffers[t][u];
                 m_second[q] = e.j;
                 for (int a = 0; a < D; ++a) m_images[a][q] = e.image[a];
                 ++q;

@@ -147,6 +147,7 @@ namespace {
 // Levenberg shift regularizes their free directions and the translations; the rigid
 // backbone keeps its exact Hessian, so convergence there is quadratic.
 constexpr double kRattlerShift = 1e-4;  // [k]
+constexpr double kMaxShiftFixedCell = 1e-6;  // [k], see newtonSteps
 
 // MARGINAL_DEBUG_NEWTON set: every FIRE stage and Newton attempt says on stderr how it went.
 bool debugNewton() {
@@ -266,8 +267,13 @@ int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps,
             patternInner.assign(K.innerIndexPtr(), K.innerIndexPtr() + K.nonZeros());
             patternOuter.assign(K.outerIndexPtr(), K.outerIndexPtr() + K.outerSize() + 1);
         }
+        // At fixed cell, a Hessian that needs more than a small shift to be positive
+        // definite means a configuration outside the quadratic basin of a settled contact
+        // network: the attempt ends there (docs/bench-fire.md, sixth session: such attempts
+        // climbed through six factorizations per step and never converged), and FIRE goes on.
+        const double maxShift = !po ? kMaxShiftFixedCell : 1e-1;
         bool factored = false;
-        for (; shift <= 1e-1 && !factored; shift *= 10.0) {
+        for (; shift <= maxShift && !factored; shift *= 10.0) {
             for (Index i = 0; i < p.size(); ++i)
                 for (int a = 0; a < D; ++a)
                     K.coeffRef(D * i + a, D * i + a) =
@@ -322,7 +328,9 @@ int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps,
         // residual falls quadratically; a run of damped steps means contacts are still
         // changing, which FIRE handles more cheaply than repeated factorizations.
         damped = step < 1.0 ? damped + 1 : 0;
-        if (debugNewton()) fmt::print(stderr, "  newton step {} t {} residual {:.3e} [{:.1f} s]\n", steps, step, res, debugClock());
+        if (debugNewton())
+            fmt::print(stderr, "  newton step {} t {} residual {:.3e} shift {:.0e} [{:.1f} s]\n", steps, step, res,
+                       shift / 10.0, debugClock());
         if (damped >= kMaxDampedSteps) {
             if (debugNewton()) fmt::print(stderr, "newton: {} damped steps in a row at step {}\n", damped, steps);
             ++steps;

@@ -141,6 +141,10 @@ TEST(Relax, NewtonFinishReachesToleranceAndSameMinimum) {
     withNewton.newton = true;
     const auto rn = relaxFixedCell<2>(pn, withNewton);
     expectRelaxed(pn, rn, e0, 1e-10);
+    // Newton did finish it (not FIRE alone after abandoned attempts), in fewer FIRE iterations
+    EXPECT_GT(rn.newtonSteps, 0);
+    EXPECT_NE(rn.stages.find("newton"), std::string::npos) << rn.stages;
+    EXPECT_LT(rn.iterations, rf.iterations);
     // Same start, same FIRE trajectory down to the switch: the same minimum.
     EXPECT_NEAR(rn.energy, rf.energy, 1e-9 * rf.energy);
 }

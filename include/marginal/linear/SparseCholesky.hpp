@@ -21,8 +21,9 @@
 // its supernodal factorization with num_threads(4) (CHOLMOD_OMP_NUM_THREADS), whatever
 // OMP_NUM_THREADS says. With fewer OpenMP threads allowed than that (the default on this
 // project's 2-core machine, and OMP_NUM_THREADS=1), factorize() runs those regions
-// serially (CholmodThreads::Auto): 1.5-1.7x faster factorizations measured here
-// (docs/bench-elasticity.md). The dense supernode work keeps OpenBLAS's threads.
+// serially (CholmodThreads::Auto): refactorizations 1.3-1.5x faster measured here (AMD
+// order; 1.75x METIS-ordered; docs/bench-elasticity.md). The dense supernode work keeps
+// OpenBLAS's threads.
 //
 // A failed factorization (matrix not positive definite) or a tiny reciprocal pivot
 // ratio (rcond) is reported through `ok()` / `rcond()`, never hidden: callers turn it

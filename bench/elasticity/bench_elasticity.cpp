@@ -268,7 +268,7 @@ int compare(const std::string& in, int repeat, bool json) {
                 best = std::min(best, f);
             }
         orderings["cholmod_openmp"] = {{"as_built_factorize_min", asBuilt}, {"serial_factorize_min", serial},
-                                       {"auto_is_serial", omp_get_max_threads() < 4}};
+                                       {"auto_is_serial", SparseCholesky::cholmodRegionsSerial(SparseCholesky::CholmodThreads::Auto)}};
     }
     const MatX Ce = er.schur.topLeftCorner(kVoigt<2>, kVoigt<2>);
     const MatX Cm = res.C;

@@ -333,6 +333,15 @@ void SparseCholesky::finishAnalysis(double t0) {
     m_stats.analyzeSeconds = now() - t0;
 }
 
+bool SparseCholesky::cholmodRegionsSerial(CholmodThreads t) {
+#ifdef CHOLMOD_OMP_NUM_THREADS
+    constexpr int kCholmodThreads = CHOLMOD_OMP_NUM_THREADS;
+#else
+    constexpr int kCholmodThreads = 4;
+#endif
+    return t == CholmodThreads::Serial || (t == CholmodThreads::Auto && omp_get_max_threads() < kCholmodThreads);
+}
+
 bool SparseCholesky::factorize(const SparseMat& upper, double shift) {
     MARGINAL_CHECK(m_impl->L != nullptr, "Cholesky: factorize() before analyze()");
     MARGINAL_CHECK(upper.rows() == m_n, "Cholesky: matrix has {} rows, the analysis {}", upper.rows(), m_n);
@@ -341,14 +350,7 @@ bool SparseCholesky::factorize(const SparseMat& upper, double shift) {
     const double t0 = now();
     double beta[2] = {shift, 0.0};
     {
-#ifdef CHOLMOD_OMP_NUM_THREADS
-        constexpr int kCholmodThreads = CHOLMOD_OMP_NUM_THREADS;
-#else
-        constexpr int kCholmodThreads = 4;
-#endif
-        const bool serial = m_cholmodThreads == CholmodThreads::Serial ||
-                            (m_cholmodThreads == CholmodThreads::Auto && omp_get_max_threads() < kCholmodThreads);
-        const SerialOpenMp guard(serial);
+        const SerialOpenMp guard(cholmodRegionsSerial(m_cholmodThreads));
         cholmod_factorize_p(&A, beta, nullptr, 0, m_impl->L, &c);
     }
     m_stats.factorSeconds = now() - t0;

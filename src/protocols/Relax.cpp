@@ -273,12 +273,12 @@ int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps,
         // climbed through six factorizations per step and never converged), and FIRE goes on.
         const double maxShift = !po ? kMaxShiftFixedCell : 1e-1;
         bool factored = false;
-        for (; shift <= maxShift && !factored; shift *= 10.0) {
+        for (; shift <= maxShift; shift *= 10.0) {
             for (Index i = 0; i < p.size(); ++i)
                 for (int a = 0; a < D; ++a)
                     K.coeffRef(D * i + a, D * i + a) =
                         diag[D * i + a] + (rattler[i] ? std::max(kRattlerShift, shift) : shift);
-            factored = chol.factorize(K);
+            if ((factored = chol.factorize(K))) break;  // shift: the one that factored
         }
         if (!factored) {
             if (debugNewton()) fmt::print(stderr, "newton: factorization failed at step {}\n", steps);
@@ -330,7 +330,7 @@ int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps,
         damped = step < 1.0 ? damped + 1 : 0;
         if (debugNewton())
             fmt::print(stderr, "  newton step {} t {} residual {:.3e} shift {:.0e} [{:.1f} s]\n", steps, step, res,
-                       shift / 10.0, debugClock());
+                       shift, debugClock());
         if (damped >= kMaxDampedSteps) {
             if (debugNewton()) fmt::print(stderr, "newton: {} damped steps in a row at step {}\n", damped, steps);
             ++steps;

@@ -110,6 +110,9 @@ public:
     }
 
     void setCholmodThreads(CholmodThreads t) { m_cholmodThreads = t; }
+    /// Whether factorize() runs CHOLMOD's regions serially under setting t (Auto: fewer
+    /// OpenMP threads allowed now than CHOLMOD's fixed count).
+    static bool cholmodRegionsSerial(CholmodThreads t);
 
     Kind kind() const { return m_kind; }
     bool ok() const { return m_ok; }

@@ -329,8 +329,9 @@ void NeighbourList<D>::build(const Cell<D>& cell, const PointsRef& x, const VecX
         auto& buf = buffers[t];
         std::size_t used = 0;
         Index lastBin = -1;
-        std::vector<Index> nbrBin(stencil.size());
-        std::vector<Vec<D>> nbrImage(stencil.size());
+        constexpr std::size_t kMaxStencil = D == 1 ? 3 : D == 2 ? 9 : 27;  // at most 3^D offsets
+        std::array<Index, kMaxStencil> nbrBin{};
+        std::array<Vec<D>, kMaxStencil> nbrImage{};
         // room for `more` entries past `used` (grows only while the sizes settle)
         auto room = [&](std::size_t more) {
             if (used + more > buf.size()) buf.resize(std::max(2 * buf.size(), used + more + 1024));

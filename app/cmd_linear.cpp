@@ -184,6 +184,8 @@ nlohmann::json modulusReport(const io::SystemFile& f, const ElasticityResult<2>&
     j["n_dofs"] = r.hessian.blocks.Kpp.rows();
     j["nnz_K_pp"] = r.hessian.blocks.Kpp.nonZeros();
     j["cholesky"] = choleskyJson(r.cholesky);
+    j["schur_route"] = r.schurRoute;
+    j["split_separator_nodes"] = r.splitSeparatorNodes;
     j["compliance_cholesky"] = r.hasCompliance ? choleskyJson(r.complianceCholesky) : nlohmann::json(nullptr);
     j["seconds"] = r.seconds;
     j["assemble_seconds"] = r.assembleSeconds;
@@ -227,6 +229,7 @@ std::string modulusHuman(const nlohmann::json& j, const ElasticityResult<2>& r) 
     if (r.cholesky.flopsGeometric > 0) tried += fmt::format(", geometric {:.3g}", r.cholesky.flopsGeometric);
     line("K_pp", fmt::format("{} DOFs, nnz(L) {:.4g}, {} ordering ({:.3g} flop; {})", r.hessian.blocks.Kpp.rows(),
                              r.cholesky.nnzL, r.cholesky.ordering, r.cholesky.flops, tried));
+    if (!r.schurRoute.empty()) line("Schur route", r.schurRoute);
     line("seconds", fmt::format("{:.3f} (factor {:.3f})", r.seconds, r.factorSeconds));
     return s;
 }

@@ -2,6 +2,7 @@
 list(APPEND MARGINAL_SOURCES
   src/linear/SparseCholesky.cpp
   src/linear/GeometricDissection.cpp
+  src/linear/SplitSchur.cpp
   src/linear/ZeroModes.cpp
   src/linear/LinearResponse.cpp
   src/linear/Elasticity.cpp

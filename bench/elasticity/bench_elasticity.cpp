@@ -269,6 +269,18 @@ int compare(const std::string& in, int repeat, bool json) {
             }
         orderings["cholmod_openmp"] = {{"as_built_factorize_min", asBuilt}, {"serial_factorize_min", serial},
                                        {"auto_is_serial", SparseCholesky::cholmodRegionsSerial(SparseCholesky::CholmodThreads::Auto)}};
+        // the whole C by one factorization of K_pp against the two-way split (SplitSchur.hpp),
+        // alternately in this process, medians
+        std::vector<double> one, two;
+        for (int r = 0; r < std::max(repeat, 3); ++r)
+            for (auto sp : {ElasticityOptions::Split::Never, ElasticityOptions::Split::Always}) {
+                ElasticityOptions o = opt;
+                o.split = sp;
+                const auto e = elasticity<2>(terms, o);
+                (sp == ElasticityOptions::Split::Never ? one : two).push_back(e.seconds);
+            }
+        orderings["split"] = {{"one_factorization_median", median(one)}, {"split_median", median(two)},
+                              {"threads", omp_get_max_threads()}};
     }
     const MatX Ce = er.schur.topLeftCorner(kVoigt<2>, kVoigt<2>);
     const MatX Cm = res.C;
@@ -306,6 +318,7 @@ int compare(const std::string& in, int repeat, bool json) {
     j["orderings"] = orderings;
     j["ratio_factor"] = median(teFactor) / median(tmFactor);
     j["cholmod_ordering"] = cs.ordering;
+    j["schur_route"] = res.schurRoute;
     j["cholmod_flops_amd"] = cs.flopsAmd;
     j["cholmod_flops_metis"] = cs.flopsMetis;
     j["cholmod_flops"] = cs.flops;
@@ -336,6 +349,7 @@ int compare(const std::string& in, int repeat, bool json) {
             "CHOLMOD flops      AMD {:.4g}, METIS {:.4g}; used {} ({:.4g} flops, nnz(L) {:.4g}; Eigen nnz(L) {:.4g})\n"
             "probe              node graph: AMD analyze {:.3f} + factorize {:.3f} s ({:.4g} flops); geometric analyze {:.3f} + factorize {:.3f} s ({:.4g} flops)\n"
             "CHOLMOD OpenMP     refactorization (AMD), fastest of {}: regions as built (4 threads) {:.3f} s, serial {:.3f} s: {:.2f}x (used: {})\n"
+            "Schur route        {} (alternately, median of {}: one factorization {:.3f} s, split {:.3f} s: {:.2f}x on {} thread(s))\n"
             "achieved           {:.2f} GFLOP/s in the numeric factorization\n"
             "C (marginal)       [{:.10g} {:.10g} {:.10g}; {:.10g} {:.10g}; {:.10g}]\n"
             "max |C_e - C_m| / max|C| = {:.3g} (G_simple_shear {:.3g})  -> {}\n"
@@ -364,7 +378,10 @@ int compare(const std::string& in, int repeat, bool json) {
             orderings["cholmod_openmp"]["as_built_factorize_min"].get<double>() /
                 orderings["cholmod_openmp"]["serial_factorize_min"].get<double>(),
             orderings["cholmod_openmp"]["auto_is_serial"].get<bool>() ? "serial" : "as built",
-            cs.flops / cs.factorSeconds * 1e-9, Cm(0, 0), Cm(0, 1),
+            res.schurRoute, std::max(repeat, 3), orderings["split"]["one_factorization_median"].get<double>(),
+            orderings["split"]["split_median"].get<double>(),
+            orderings["split"]["one_factorization_median"].get<double>() / orderings["split"]["split_median"].get<double>(),
+            orderings["split"]["threads"].get<int>(), cs.flops / cs.factorSeconds * 1e-9, Cm(0, 0), Cm(0, 1),
             Cm(0, 2), Cm(1, 1), Cm(1, 2), Cm(2, 2), diffC, diffGs, ok ? "EQUAL" : "MISMATCH", peakRssGiB());
     }
     if (!ok) {

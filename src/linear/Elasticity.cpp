@@ -6,6 +6,9 @@
 #include <Eigen/Eigenvalues>
 
 #include "marginal/linear/LinearResponse.hpp"
+#include "marginal/linear/SplitSchur.hpp"
+
+#include <omp.h>
 
 namespace marginal {
 
@@ -64,7 +67,12 @@ ElasticityResult<D> elasticity(const InteractionTerms<D>& terms, const Elasticit
     const auto strains = StrainColumns<D>::voigtAndSimpleShear();
     res.strainNames = strains.names;
     constexpr int nv = kVoigt<D>;
-    LinearResponse<D> resp(terms, strains, opt.assemble, opt.ordering, opt.rcondFloppy);
+    using Split = ElasticityOptions::Split;
+    const bool trySplit = !opt.keepNonAffine &&
+                          (opt.split == Split::Always ||
+                           (opt.split == Split::Auto && opt.ordering == SparseCholesky::Ordering::Best &&
+                            omp_get_max_threads() >= 2));
+    LinearResponse<D> resp(terms, strains, opt.assemble, opt.ordering, opt.rcondFloppy, /*deferFactor=*/trySplit);
     const auto& R = resp.hessian();
     const auto& H = R.blocks;
     res.assembleSeconds = R.seconds;
@@ -78,7 +86,28 @@ ElasticityResult<D> elasticity(const InteractionTerms<D>& terms, const Elasticit
     res.pressure = -res.stress.trace() / D;
     res.C_affine = H.Kee.topLeftCorner(nv, nv) / H.volume;
     res.G_simple_shear_affine = H.Kee(nv, nv) / H.volume;
-    res.cholesky = resp.factor().stats();
+    const Index n = H.Kpp.rows();
+    // K_pe^T K_pp^-1 K_pe by the split, if it applies and finds K_pp positive definite
+    MatX splitQuadratic;
+    res.schurRoute = "one factorization of K_pp";
+    if (trySplit && n > 0 && resp.coordinates().fractional.cols() > 0 &&
+        (opt.split == Split::Always || n >= opt.splitMinDofs)) {
+        const SplitSchurResult sr = splitQuadraticForm(H.Kpp, H.Kpe, D, resp.coordinates());
+        if (sr.done && sr.rcond >= opt.rcondFloppy) {
+            splitQuadratic = sr.quadratic;
+            res.cholesky = sr.stats;
+            res.splitSeparatorNodes = sr.separatorNodes;
+            res.schurRoute = sr.note;
+        } else {
+            res.schurRoute = fmt::format("one factorization of K_pp ({})",
+                                         sr.done ? fmt::format("split rcond {:.3g} too small", sr.rcond) : sr.note);
+        }
+    }
+    const bool split = splitQuadratic.size() > 0;
+    if (!split) {
+        resp.factorize();
+        res.cholesky = resp.factor().stats();
+    }
     res.factorSeconds = res.cholesky.factorSeconds;
 
     auto finish = [&]() {
@@ -86,8 +115,7 @@ ElasticityResult<D> elasticity(const InteractionTerms<D>& terms, const Elasticit
         res.seconds = now() - t0;
         return std::move(res);
     };
-    const Index n = H.Kpp.rows();
-    if (n == 0 || !resp.rigid()) {
+    if (n == 0 || (!split && !resp.rigid())) {
         // floppy: count what makes K_pp singular (no moduli)
         res.floppy = true;
         if (n > 0) {
@@ -106,7 +134,7 @@ ElasticityResult<D> elasticity(const InteractionTerms<D>& terms, const Elasticit
     // non-affine fields wanted: the full solve X = K_pp^-1 K_pe [n, m] (cached), else only
     // its forward half (strainQuadraticForm)
     if (opt.keepNonAffine) resp.strainSolution();
-    const MatX schur = (H.Kee - resp.strainQuadraticForm()) / H.volume;
+    const MatX schur = (H.Kee - (split ? splitQuadratic : resp.strainQuadraticForm())) / H.volume;
     res.C = schur.topLeftCorner(nv, nv);
     res.C = 0.5 * (res.C + res.C.transpose()).eval();  // symmetric to rounding (eval: no aliasing)
     res.G_simple_shear = schur(nv, nv);
@@ -140,8 +168,17 @@ ElasticityResult<D> elasticity(const InteractionTerms<D>& terms, const Elasticit
                 res.C_minEigenvalue, cscale);
         } else {
             const SparseMat ext = extendedMatrix(H, nv);
-            // K_pp's own fill-reducing ordering, the strain DOFs last
-            std::vector<int> perm = resp.factor().permutation();
+            // K_pp's own fill-reducing ordering (after a split: its analysis alone), the
+            // strain DOFs last
+            std::vector<int> perm;
+            if (resp.factored()) {
+                perm = resp.factor().permutation();
+            } else {
+                SparseCholesky ordering;
+                const auto& co = resp.coordinates();
+                ordering.analyze(H.Kpp, opt.ordering, D, co.fractional.cols() > 0 ? &co : nullptr);
+                perm = ordering.permutation();
+            }
             for (Index a = 0; a < nv; ++a) perm.push_back(static_cast<int>(n + a));
             const auto kind = res.stable ? SparseCholesky::Kind::Cholesky : SparseCholesky::Kind::LDLT;
             SparseCholesky chol2(kind);

@@ -18,16 +18,25 @@ NodeCoordinates nodeCoordinates(const InteractionTerms<D>& terms, const DofMap& 
 template <int D>
 LinearResponse<D>::LinearResponse(const InteractionTerms<D>& terms, const StrainColumns<D>& strains,
                                   const AssembleOptions& opt, SparseCholesky::Ordering ordering,
-                                  double rcondFloppy)
+                                  double rcondFloppy, bool deferFactor)
     : m_hessian(assemble<D>(terms, strains, opt)),
       m_strains(strains),
-      m_chol(std::make_unique<SparseCholesky>(SparseCholesky::Kind::Cholesky)) {
+      m_chol(std::make_unique<SparseCholesky>(SparseCholesky::Kind::Cholesky)),
+      m_coords(nodeCoordinates(terms, m_hessian.map)),
+      m_ordering(ordering),
+      m_rcondFloppy(rcondFloppy) {
+    if (!deferFactor) factorize();
+}
+
+template <int D>
+void LinearResponse<D>::factorize() {
+    if (m_factored) return;
+    m_factored = true;
     const SparseMat& K = m_hessian.blocks.Kpp;
     if (K.rows() == 0) return;
     // orderings on the node graph; with node positions, the geometric nested dissection
-    const auto coords = nodeCoordinates(terms, m_hessian.map);
-    m_chol->analyze(K, ordering, D, coords.fractional.cols() > 0 ? &coords : nullptr);
-    m_rigid = m_chol->factorize(K) && m_chol->rcond() >= rcondFloppy;
+    m_chol->analyze(K, m_ordering, D, m_coords.fractional.cols() > 0 ? &m_coords : nullptr);
+    m_rigid = m_chol->factorize(K) && m_chol->rcond() >= m_rcondFloppy;
 }
 
 template <int D>

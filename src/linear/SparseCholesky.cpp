@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstring>
 #include <initializer_list>
+#include <limits>
 
 #include <cholmod.h>
 #include <omp.h>
@@ -40,22 +41,27 @@ private:
 };
 
 // A non-owning cholmod_sparse view of an Eigen upper-triangle matrix.
-cholmod_sparse viewUpper(const SparseMat& A) {
+// A non-owning cholmod_sparse view of a square upper-triangle CSC matrix (x null: a pattern).
+cholmod_sparse viewCsc(std::size_t n, const int* p, const int* i, const double* x) {
     cholmod_sparse s;
     std::memset(&s, 0, sizeof(s));
-    s.nrow = static_cast<size_t>(A.rows());
-    s.ncol = static_cast<size_t>(A.cols());
-    s.nzmax = static_cast<size_t>(A.nonZeros());
-    s.p = const_cast<int*>(A.outerIndexPtr());
-    s.i = const_cast<int*>(A.innerIndexPtr());
-    s.x = const_cast<double*>(A.valuePtr());
+    s.nrow = s.ncol = n;
+    s.nzmax = static_cast<size_t>(p[n]);
+    s.p = const_cast<int*>(p);
+    s.i = const_cast<int*>(i);
+    s.x = const_cast<double*>(x);
     s.stype = 1;  // upper triangle stored
     s.itype = CHOLMOD_INT;
-    s.xtype = CHOLMOD_REAL;
+    s.xtype = x ? CHOLMOD_REAL : CHOLMOD_PATTERN;
     s.dtype = CHOLMOD_DOUBLE;
     s.sorted = 1;
     s.packed = 1;
     return s;
+}
+
+cholmod_sparse viewUpper(const SparseMat& A) {
+    MARGINAL_CHECK(A.rows() == A.cols() && A.isCompressed(), "Cholesky: expected a square compressed matrix");
+    return viewCsc(static_cast<std::size_t>(A.rows()), A.outerIndexPtr(), A.innerIndexPtr(), A.valuePtr());
 }
 
 cholmod_dense viewDense(const MatX& B) {
@@ -90,6 +96,65 @@ const char* orderingName(int ordering) {
     }
 }
 }  // namespace
+
+void blockPattern(const SparseMat& upper, int blockSize, std::vector<int>& gp, std::vector<int>& gi) {
+    MARGINAL_CHECK(upper.rows() % blockSize == 0, "Cholesky: {} rows are not whole blocks of {}", upper.rows(),
+                   blockSize);
+    const Index nb = upper.rows() / blockSize;
+    gp.assign(nb + 1, 0);
+    gi.clear();
+    gi.reserve(static_cast<std::size_t>(upper.nonZeros() / (blockSize * blockSize) + 2 * nb));
+    std::vector<Index> mark(nb, -1);
+    const int* outer = upper.outerIndexPtr();
+    const int* inner = upper.innerIndexPtr();
+    for (Index cb = 0; cb < nb; ++cb) {
+        gp[cb] = static_cast<int>(gi.size());
+        for (int b = 0; b < blockSize; ++b)
+            for (int q = outer[cb * blockSize + b]; q < outer[cb * blockSize + b + 1]; ++q) {
+                const Index rb = inner[q] / blockSize;
+                if (mark[rb] != cb) {
+                    mark[rb] = cb;
+                    gi.push_back(static_cast<int>(rb));
+                }
+            }
+        std::sort(gi.begin() + gp[cb], gi.end());
+    }
+    gp[nb] = static_cast<int>(gi.size());
+}
+
+namespace {
+// A non-owning cholmod_sparse view of a pattern from blockPattern (upper triangle).
+cholmod_sparse viewPattern(const std::vector<int>& gp, const std::vector<int>& gi) {
+    return viewCsc(gp.size() - 1, gp.data(), gi.data(), nullptr);
+}
+}  // namespace
+
+std::vector<int> constrainedNodeOrder(const std::vector<int>& gp, const std::vector<int>& gi,
+                                      const std::vector<int>& constraint) {
+    const std::size_t nn = gp.size() - 1;
+    MARGINAL_CHECK(constraint.size() == nn, "Cholesky: {} constraints for {} nodes", constraint.size(), nn);
+    cholmod_common c;
+    cholmod_start(&c);
+    c.print = 0;
+    c.error_handler = nullptr;
+    cholmod_sparse G = viewPattern(gp, gi);
+    std::vector<int> order(nn), cm(constraint);
+    bool ok = cholmod_camd(&G, nullptr, 0, cm.data(), order.data(), &c) && c.status >= CHOLMOD_OK;
+    if (ok) {
+        c.nmethods = 1;
+        c.method[0].ordering = CHOLMOD_GIVEN;
+        c.postorder = 1;
+        c.supernodal = CHOLMOD_SIMPLICIAL;
+        cholmod_factor* L = cholmod_analyze_p(&G, order.data(), nullptr, 0, &c);
+        ok = L != nullptr && c.status >= CHOLMOD_OK;
+        if (ok) std::copy(static_cast<const int*>(L->Perm), static_cast<const int*>(L->Perm) + nn, order.begin());
+        if (L) cholmod_free_factor(&L, &c);
+    }
+    cholmod_finish(&c);
+    MARGINAL_CHECK(ok, "CHOLMOD's CAMD ordering failed (status {}): out of memory?", c.status);
+    std::stable_sort(order.begin(), order.end(), [&](int u, int v) { return constraint[u] < constraint[v]; });
+    return order;
+}
 
 struct SparseCholesky::Impl {
     cholmod_common c;
@@ -167,38 +232,9 @@ void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering, int bloc
     const double t0 = now();
     // the block (node) graph: upper-triangle pattern, one entry per coupled pair of blocks
     const Index nb = m_n / blockSize;
-    std::vector<int> gp(nb + 1, 0), gi;
-    gi.reserve(static_cast<std::size_t>(upper.nonZeros() / (blockSize * blockSize) + 2 * nb));
-    {
-        std::vector<Index> mark(nb, -1);
-        const int* outer = upper.outerIndexPtr();
-        const int* inner = upper.innerIndexPtr();
-        for (Index cb = 0; cb < nb; ++cb) {
-            gp[cb] = static_cast<int>(gi.size());
-            for (int b = 0; b < blockSize; ++b)
-                for (int q = outer[cb * blockSize + b]; q < outer[cb * blockSize + b + 1]; ++q) {
-                    const Index rb = inner[q] / blockSize;
-                    if (mark[rb] != cb) {
-                        mark[rb] = cb;
-                        gi.push_back(static_cast<int>(rb));
-                    }
-                }
-            std::sort(gi.begin() + gp[cb], gi.end());
-        }
-        gp[nb] = static_cast<int>(gi.size());
-    }
-    cholmod_sparse G;
-    std::memset(&G, 0, sizeof(G));
-    G.nrow = G.ncol = static_cast<size_t>(nb);
-    G.nzmax = gi.size();
-    G.p = gp.data();
-    G.i = gi.data();
-    G.stype = 1;
-    G.itype = CHOLMOD_INT;
-    G.xtype = CHOLMOD_PATTERN;
-    G.dtype = CHOLMOD_DOUBLE;
-    G.sorted = 1;
-    G.packed = 1;
+    std::vector<int> gp, gi;
+    blockPattern(upper, blockSize, gp, gi);
+    cholmod_sparse G = viewPattern(gp, gi);
     if (coords)
         MARGINAL_CHECK(coords->fractional.cols() == nb, "Cholesky: {} node coordinates for {} nodes",
                        coords->fractional.cols(), nb);
@@ -293,7 +329,7 @@ void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering, int bloc
     m_stats.analyzeSeconds = now() - t0;
 }
 
-void SparseCholesky::analyze(const SparseMat& upper, const std::vector<int>& permutation) {
+void SparseCholesky::analyze(const SparseMat& upper, const std::vector<int>& permutation, bool postorder) {
     MARGINAL_CHECK(upper.rows() == upper.cols(), "Cholesky: matrix must be square");
     MARGINAL_CHECK(static_cast<Index>(permutation.size()) == upper.rows(),
                    "Cholesky: permutation has {} entries, expected {}", permutation.size(), upper.rows());
@@ -304,7 +340,7 @@ void SparseCholesky::analyze(const SparseMat& upper, const std::vector<int>& per
     const double t0 = now();
     c.nmethods = 1;
     c.method[0].ordering = CHOLMOD_GIVEN;
-    c.postorder = 1;
+    c.postorder = postorder ? 1 : 0;
     cholmod_sparse A = viewUpper(upper);
     std::vector<int> perm = permutation;
     m_impl->L = cholmod_analyze_p(&A, perm.data(), nullptr, 0, &c);
@@ -420,6 +456,50 @@ MatX SparseCholesky::solveForward(const MatX& B) const {
     MARGINAL_CHECK(m_impl->L->is_ll, "Cholesky: solveForward() needs an LL^T factor (this one is LDL^T)");
     MARGINAL_CHECK(B.rows() == m_n, "Cholesky: right-hand side has {} rows, expected {}", B.rows(), m_n);
     return applySystems(m_impl->L, m_impl->c, B, {CHOLMOD_P, CHOLMOD_L});
+}
+
+MatX SparseCholesky::trailingFactor(Index m) const {
+    MARGINAL_CHECK(m_ok, "Cholesky: trailingFactor() without a successful factorization");
+    const cholmod_factor* L = m_impl->L;
+    MARGINAL_CHECK(L->is_super && L->is_ll, "Cholesky: trailingFactor() needs a supernodal LL^T factor");
+    MARGINAL_CHECK(m >= 0 && m <= m_n, "Cholesky: trailing block of {} columns of {}", m, m_n);
+    const Index k0 = m_n - m;
+    MatX T = MatX::Zero(m, m);
+    const int* super = static_cast<const int*>(L->super);
+    const int* pi = static_cast<const int*>(L->pi);
+    const int* px = static_cast<const int*>(L->px);
+    const int* ls = static_cast<const int*>(L->s);
+    const double* lx = static_cast<const double*>(L->x);
+    // supernode s: columns super[s] .. super[s + 1] - 1, its rows ls[pi[s] ..], values
+    // column-major with nsrow rows; the diagonal block first
+    for (Index s = static_cast<Index>(L->nsuper) - 1; s >= 0 && super[s + 1] > k0; --s) {
+        const Index k1 = super[s], nsrow = pi[s + 1] - pi[s];
+        for (Index k = std::max(k1, k0); k < super[s + 1]; ++k) {
+            const double* col = lx + px[s] + (k - k1) * nsrow;
+            for (Index t = k - k1; t < nsrow; ++t) T(ls[pi[s] + t] - k0, k - k0) = col[t];
+        }
+    }
+    return T;
+}
+
+std::pair<double, double> SparseCholesky::diagonalRange(Index k0, Index k1) const {
+    MARGINAL_CHECK(m_ok, "Cholesky: diagonalRange() without a successful factorization");
+    const cholmod_factor* L = m_impl->L;
+    MARGINAL_CHECK(L->is_super && L->is_ll, "Cholesky: diagonalRange() needs a supernodal LL^T factor");
+    double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
+    const int* super = static_cast<const int*>(L->super);
+    const int* pi = static_cast<const int*>(L->pi);
+    const int* px = static_cast<const int*>(L->px);
+    const double* lx = static_cast<const double*>(L->x);
+    for (Index s = 0; s < static_cast<Index>(L->nsuper) && super[s] < k1; ++s) {
+        const Index nsrow = pi[s + 1] - pi[s];
+        for (Index k = std::max<Index>(super[s], k0); k < std::min<Index>(super[s + 1], k1); ++k) {
+            const double d = std::abs(lx[px[s] + (k - super[s]) * nsrow + (k - super[s])]);
+            lo = std::min(lo, d);
+            hi = std::max(hi, d);
+        }
+    }
+    return {lo, hi};
 }
 
 VecX SparseCholesky::solve(const VecX& b) const {

@@ -9,6 +9,8 @@
 //  - body-force response and non-affine fields solve the unpinned equations;
 //  - CHOLMOD's OpenMP regions as built or serial: the same factor bit for bit;
 //  - the forward half of the solve gives the full solve's Schur complement;
+//  - the two-way split (SplitSchur.hpp) gives the one factorization's C, in a rectangular
+//    and a tilted cell, and a floppy system split falls back and is reported floppy;
 //  - the finite-strain route on a jammed N = 256 packing (Slow: several minimizations).
 #include <algorithm>
 #include <array>
@@ -24,6 +26,7 @@
 #include "marginal/linear/Elasticity.hpp"
 #include "marginal/linear/GeometricDissection.hpp"
 #include "marginal/linear/LinearResponse.hpp"
+#include "marginal/linear/SplitSchur.hpp"
 #include "marginal/protocols/Networks.hpp"
 #include "marginal/protocols/Relax.hpp"
 
@@ -231,6 +234,95 @@ TEST(Elasticity, ForwardHalfSolveGivesTheSchurComplement) {
     ldlt.analyze(resp.hessian().blocks.Kpp);
     ASSERT_TRUE(ldlt.factorize(resp.hessian().blocks.Kpp));
     EXPECT_THROW(ldlt.solveForward(Kpe), Error);
+}
+
+// k x k periodic tiling of a packing: an equilibrium with the tile's contacts, whose
+// moduli are the tile's (the response of a periodic system is periodic with the tile).
+Packing<2> tiled(const Packing<2>& p, int k) {
+    Packing<2> t;
+    const Mat<2>& h = p.cell.matrix();
+    t.cell = Cell<2>(h * static_cast<double>(k));
+    t.positions.resize(2, p.size() * k * k);
+    t.radii.resize(p.size() * k * k);
+    Index q = 0;
+    for (int a = 0; a < k; ++a)
+        for (int b = 0; b < k; ++b)
+            for (Index i = 0; i < p.size(); ++i, ++q) {
+                t.positions.col(q) = p.cell.wrap(p.positions.col(i)) + h * Vec<2>(a, b);
+                t.radii[q] = p.radii[i];
+            }
+    return t;
+}
+
+// The two-way split of the Schur complement (two halves factored at once, SplitSchur.hpp)
+// against one factorization of K_pp: the same C to 1e-12 (relative to max |C_ij|), forced
+// with Split::Always on however many threads, for
+//  - a jammed N = 1024 packing (phi = 0.87, pre-stress),
+//  - the same sheared affinely by 0.2 and relaxed again: a tilted cell, which the cut
+//    follows along its lattice lines,
+//  - a 4 x 4 tiling of the N = 128 reference packing without pre-stress, whose C is the
+//    tile's (with pre-stress the tiling is unstable: finite-wavevector modes).
+TEST(Elasticity, SplitSchurComplementEqualsOneFactorization) {
+    Packing<2> jammed = randomBidisperse<2>(1024, 0.87, 3);
+    relaxFixedCell(jammed, RelaxOptions{});
+    Packing<2> sheared = jammed;
+    Mat<2> F = Mat<2>::Identity();
+    F(0, 1) = 0.2;
+    sheared.affineDeform(F);
+    relaxFixedCell(sheared, RelaxOptions{});
+    const Packing<2> tile = reference("packing-N128-p1e-3.txt").packing();
+    const std::array<std::pair<Packing<2>, bool>, 3> systems{
+        {{jammed, true}, {sheared, true}, {tiled(tile, 4), false}}};
+    for (std::size_t k = 0; k < systems.size(); ++k) {
+        const auto& [p, prestress] = systems[k];
+        const auto terms = termsOf(p);
+        ElasticityOptions one = withPrestress(prestress), two = withPrestress(prestress);
+        one.split = ElasticityOptions::Split::Never;
+        two.split = ElasticityOptions::Split::Always;
+        const auto a = elasticity<2>(terms, one), b = elasticity<2>(terms, two);
+        ASSERT_FALSE(a.floppy) << "system " << k;
+        ASSERT_FALSE(b.floppy) << "system " << k;
+        EXPECT_EQ(a.splitSeparatorNodes, 0);
+        EXPECT_GT(b.splitSeparatorNodes, 0) << b.schurRoute;
+        EXPECT_LT(b.splitSeparatorNodes, terms.nNodes / 10);
+        EXPECT_NE(b.schurRoute.find("split"), std::string::npos) << b.schurRoute;
+        const double scale = a.C.cwiseAbs().maxCoeff();
+        EXPECT_LT((a.C - b.C).cwiseAbs().maxCoeff(), 1e-12 * scale) << "system " << k;
+        EXPECT_NEAR(a.G_simple_shear, b.G_simple_shear, 1e-12 * scale);
+        EXPECT_EQ(b.C, b.C.transpose());
+        // the compliance (second factorization, its ordering from an analysis alone)
+        ASSERT_TRUE(b.hasCompliance) << b.complianceNote;
+        EXPECT_LT(b.complianceResidual, 1e-10);
+        if (k == 2) {  // the tiling has the tile's moduli
+            const auto t = elasticity<2>(termsOf(tile), withPrestress(false));
+            EXPECT_LT((t.C - b.C).cwiseAbs().maxCoeff(), 1e-10 * scale);
+        }
+    }
+    // too small to split: the one factorization, with the reason
+    ElasticityOptions two;
+    two.split = ElasticityOptions::Split::Always;
+    const auto small = elasticity<2>(termsOf(tile), two);
+    EXPECT_EQ(small.splitSeparatorNodes, 0);
+    EXPECT_NE(small.schurRoute.find("one factorization"), std::string::npos) << small.schurRoute;
+}
+
+// A floppy system offered to the split: a half (or Sigma) is not positive definite, or
+// rcond is tiny; the one factorization then reports it floppy, with its zero modes.
+TEST(Elasticity, SplitOfAFloppySystemFallsBackAndReportsFloppy) {
+    const Index L = 24;
+    ElasticityOptions o;
+    o.split = ElasticityOptions::Split::Always;
+    const auto r = elasticity<2>(termsOf(squareLattice(L, L)), o);
+    EXPECT_TRUE(r.floppy);
+    EXPECT_EQ(r.nZeroModes, 2 * L - 2) << r.zeroModeMethod;
+    EXPECT_EQ(r.C.size(), 0);
+    EXPECT_EQ(r.splitSeparatorNodes, 0);
+    EXPECT_NE(r.schurRoute.find("one factorization"), std::string::npos) << r.schurRoute;
+    // the split itself says why
+    const auto red = assemble<2>(termsOf(squareLattice(L, L)), StrainColumns<2>::voigtAndSimpleShear(), {});
+    const auto co = nodeCoordinates(termsOf(squareLattice(L, L)), red.map);
+    const auto sr = splitQuadraticForm(red.blocks.Kpp, red.blocks.Kpe, 2, co);
+    EXPECT_FALSE(sr.done && sr.rcond >= 1e-12) << sr.note;
 }
 
 TEST(Elasticity, UnstableIsostaticPacking) {

@@ -17,6 +17,10 @@
 // energy, e.g. an isostatic packing without pre-stress) has no compliance: S is not
 // computed and complianceNote says why.
 //
+// With two threads and a large K_pp, K_pe^T K_pp^-1 K_pe comes from a two-way split of
+// the node graph whose halves are factored at the same time (linear/SplitSchur.hpp): the
+// same number to rounding, ~1.5x faster on 2 cores at N = 65536.
+//
 // Floppy (SPEC 4): a K_pp that is singular or indefinite (Cholesky fails, or its pivot
 // ratio rcond is below rcondFloppy). Then no moduli are computed; the zero modes (and
 // negative modes) of K_pp are counted (linear/ZeroModes.hpp).
@@ -38,6 +42,15 @@ struct ElasticityOptions {
     double singularC = 1e-9;         ///< |eig(C)| <= singularC * max |eig(C)|: C singular
     ZeroModeOptions zeroModes;       ///< counting the zero modes of a floppy K_pp
     SparseCholesky::Ordering ordering = SparseCholesky::Ordering::Best;
+    /// The Schur complement by the two-way split (SplitSchur.hpp: two halves factored at the
+    /// same time): Auto = when two OpenMP threads are allowed, the ordering is Best, K_pp has
+    /// at least splitMinDofs DOFs and the non-affine fields are not kept; Always = whenever
+    /// the fields are not kept (also on one thread); Never = one factorization of K_pp.
+    /// A split that finds K_pp not positive definite (or rcond below rcondFloppy) falls back
+    /// to the one factorization, which reports the system floppy.
+    enum class Split { Auto, Always, Never };
+    Split split = Split::Auto;
+    Index splitMinDofs = 20000;
 };
 
 template <int D>
@@ -66,7 +79,9 @@ struct ElasticityResult {
     Index nRattlers = 0, nContacts = 0, nNodes = 0;
     bool prestress = true;
     double volume = 0.0;
-    CholeskyStats cholesky;        ///< factorization of K_pp
+    CholeskyStats cholesky;        ///< factorization of K_pp (split: the halves' sums)
+    std::string schurRoute;        ///< "one factorization of K_pp", or the split's note
+    Index splitSeparatorNodes = 0; ///< nodes of the split's separator (0: not split)
     CholeskyStats complianceCholesky;  ///< factorization of the extended matrix
     double seconds = 0.0;          ///< whole computation
     double assembleSeconds = 0.0;

@@ -32,12 +32,20 @@ template <int D>
 class LinearResponse {
 public:
     /// Assemble (strain columns `strains`) and factor K_pp. Check rigid() before solving.
+    /// With deferFactor the factorization waits for factorize() (a caller that may not need
+    /// it: the split Schur complement of elasticity()).
     LinearResponse(const InteractionTerms<D>& terms, const StrainColumns<D>& strains,
                    const AssembleOptions& opt = {},
                    SparseCholesky::Ordering ordering = SparseCholesky::Ordering::Best,
-                   double rcondFloppy = 1e-12);
+                   double rcondFloppy = 1e-12, bool deferFactor = false);
 
-    /// K_pp positive definite (factored, rcond above the threshold).
+    /// Factor K_pp now (after a deferred construction; does nothing if already factored).
+    void factorize();
+    bool factored() const { return m_factored; }
+    /// The node coordinates the orderings use (empty when the terms carry no positions).
+    const NodeCoordinates& coordinates() const { return m_coords; }
+
+    /// K_pp positive definite (factored, rcond above the threshold; false before factorize()).
     bool rigid() const { return m_rigid; }
     const ReducedHessian<D>& hessian() const { return m_hessian; }
     ReducedHessian<D>& hessian() { return m_hessian; }
@@ -68,6 +76,10 @@ private:
     ReducedHessian<D> m_hessian;
     StrainColumns<D> m_strains;
     std::unique_ptr<SparseCholesky> m_chol;
+    NodeCoordinates m_coords;
+    SparseCholesky::Ordering m_ordering;
+    double m_rcondFloppy;
+    bool m_factored = false;
     bool m_rigid = false;
     mutable MatX m_strainSolution;
     mutable bool m_haveStrainSolution = false;

@@ -32,6 +32,7 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "marginal/linear/HessianAssembly.hpp"
@@ -67,6 +68,20 @@ struct NodeCoordinates {
     VecX widths;
 };
 
+/// The pattern of the blockSize x blockSize blocks of an upper-triangle matrix (the node
+/// graph of a Hessian with blockSize DOFs per node): upper-triangle CSC with the diagonal,
+/// rows sorted, into (start, index).
+void blockPattern(const SparseMat& upper, int blockSize, std::vector<int>& start, std::vector<int>& index);
+
+/// A fill-reducing order (new -> old) of such a pattern in which the nodes of constraint
+/// set 0 come first, then set 1, ...: CHOLMOD's constrained minimum degree (CAMD),
+/// postordered along the elimination tree (larger supernodes), then stably sorted by set
+/// (a postorder restricted to the earlier sets is still one: the later sets' rows only
+/// give the earlier sets' roots parents). Postorder the expanded DOF order no further
+/// (analyze(..., postorder = false)) if the sets must stay in this order.
+std::vector<int> constrainedNodeOrder(const std::vector<int>& start, const std::vector<int>& index,
+                                      const std::vector<int>& constraint);
+
 class SparseCholesky {
 public:
     /// Best: on the DOF graph, AMD and METIS, the smaller nnz(L) kept (CHOLMOD's choice);
@@ -99,8 +114,11 @@ public:
     /// METIS): at N = 65536 it takes a fraction of METIS's time for a similar factor.
     void analyze(const SparseMat& upper, Ordering ordering, int blockSize, const NodeCoordinates* coords);
     /// Symbolic analysis with a given fill-reducing permutation (new index -> old index),
-    /// e.g. K_pp's own ordering followed by the strain DOFs.
-    void analyze(const SparseMat& upper, const std::vector<int>& permutation);
+    /// e.g. K_pp's own ordering followed by the strain DOFs. With postorder (the default)
+    /// CHOLMOD may reorder the columns along the elimination tree (same fill, larger
+    /// supernodes); without, the permutation is kept as given (permutation() returns it),
+    /// which a caller needing some columns last (SplitSchur.hpp) must ask for.
+    void analyze(const SparseMat& upper, const std::vector<int>& permutation, bool postorder = true);
     /// Numeric factorization of A + shift * I (pattern from analyze). Returns ok().
     bool factorize(const SparseMat& upper, double shift = 0.0);
     /// analyze + factorize.
@@ -134,6 +152,15 @@ public:
     /// B^T A^-1 B = Y^T Y (P A P^T = L L^T). Half the work of solve() when only the quadratic
     /// form is wanted (a Schur complement), and symmetric by construction.
     MatX solveForward(const MatX& B) const;
+
+    /// Supernodal LL^T only: the dense lower-triangular block of L on its last m columns
+    /// (rows and columns in the permuted order, [m, m]). When those columns are the
+    /// permuted positions of an index set S, L_SS L_SS^T is the Schur complement of the rest
+    /// of A in A (the S block after the others are eliminated).
+    MatX trailingFactor(Index m) const;
+    /// Smallest and largest diagonal entry of L over the permuted columns [k0, k1)
+    /// (LL^T: pivots' square roots; the rcond of that part is (min / max)^2).
+    std::pair<double, double> diagonalRange(Index k0, Index k1) const;
 
 private:
     void finishAnalysis(double t0);

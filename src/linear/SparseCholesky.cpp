@@ -152,7 +152,8 @@ std::vector<int> constrainedNodeOrder(const std::vector<int>& gp, const std::vec
     }
     cholmod_finish(&c);
     MARGINAL_CHECK(ok, "CHOLMOD's CAMD ordering failed (status {}): out of memory?", c.status);
-    std::stable_sort(order.begin(), order.end(), [&](int u, int v) { return constraint[u] < constraint[v]; });
+    const int last = nn > 0 ? *std::max_element(constraint.begin(), constraint.end()) : 0;
+    std::stable_partition(order.begin(), order.end(), [&](int u) { return constraint[u] != last; });
     return order;
 }
 

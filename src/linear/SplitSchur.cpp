@@ -1,6 +1,8 @@
 // Two-way split Schur complement: see include/marginal/linear/SplitSchur.hpp.
 #include "marginal/linear/SplitSchur.hpp"
 
+#include "marginal/linear/GeometricDissection.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -142,10 +144,45 @@ SplitSchurResult splitQuadraticForm(const SparseMat& upper, const MatX& Bfull, i
         }
         const SparseMat M = Eigen::Map<const SparseMat>(nd, nd, static_cast<Index>(mi.size()), mp.data(), mi.data(),
                                                         mx.data());
-        // ordering: the half's nodes first, S last
-        std::vector<int> gp, gi, constraint(nn);
+        // ordering: the half's own nodes by the geometric nested dissection (its sets
+        // ordered by CAMD), S last
+        std::vector<int> gp, gi;
         blockPattern(M, b, gp, gi);
-        for (Index t = 0; t < nn; ++t) constraint[t] = inS[h.nodes[t]] ? 1 : 0;
+        std::vector<int> ownIndex(nn, -1), ownNodes;
+        for (Index t = 0; t < nn; ++t)
+            if (!inS[h.nodes[t]]) {
+                ownIndex[t] = static_cast<int>(ownNodes.size());
+                ownNodes.push_back(static_cast<int>(t));
+            }
+        std::vector<int> as(ownNodes.size() + 1, 0), adj;
+        for (Index cb = 0; cb < nn; ++cb)
+            for (int q = gp[cb]; q < gp[cb + 1]; ++q) {
+                const int u = ownIndex[cb], v = ownIndex[gi[q]];
+                if (u >= 0 && v >= 0 && u != v) {
+                    ++as[u + 1];
+                    ++as[v + 1];
+                }
+            }
+        for (std::size_t k = 0; k < ownNodes.size(); ++k) as[k + 1] += as[k];
+        adj.resize(as.back());
+        {
+            std::vector<int> fill(as.begin(), as.end() - 1);
+            for (Index cb = 0; cb < nn; ++cb)
+                for (int q = gp[cb]; q < gp[cb + 1]; ++q) {
+                    const int u = ownIndex[cb], v = ownIndex[gi[q]];
+                    if (u >= 0 && v >= 0 && u != v) {
+                        adj[fill[u]++] = v;
+                        adj[fill[v]++] = u;
+                    }
+                }
+        }
+        MatX sOwn(coords.fractional.rows(), static_cast<Index>(ownNodes.size()));
+        for (std::size_t k = 0; k < ownNodes.size(); ++k)
+            sOwn.col(static_cast<Index>(k)) = coords.fractional.col(h.nodes[ownNodes[k]]);
+        const std::vector<int> ownSets = geometricDissection(as, adj, sOwn, coords.widths);
+        const int lastSet = ownSets.empty() ? 0 : *std::max_element(ownSets.begin(), ownSets.end()) + 1;
+        std::vector<int> constraint(nn, lastSet);
+        for (std::size_t k = 0; k < ownNodes.size(); ++k) constraint[ownNodes[k]] = ownSets[k];
         const std::vector<int> order = constrainedNodeOrder(gp, gi, constraint);
         std::vector<int> perm(nd);
         for (Index k = 0; k < nn; ++k)
@@ -244,7 +281,7 @@ SplitSchurResult splitQuadraticForm(const SparseMat& upper, const MatX& Bfull, i
     res.rcond = dmax > 0.0 ? (dmin / dmax) * (dmin / dmax) : 0.0;
     res.positiveDefinite = true;
     res.done = true;
-    res.stats.ordering = "split: camd";
+    res.stats.ordering = "split: geometric";
     res.stats.blockSize = b;
     res.stats.method = fmt::format("two-way split ({} + {} nodes, separator {}), supernodal LL^T", H[0].own, H[1].own,
                                    ns);

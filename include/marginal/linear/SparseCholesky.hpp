@@ -73,12 +73,13 @@ struct NodeCoordinates {
 /// rows sorted, into (start, index).
 void blockPattern(const SparseMat& upper, int blockSize, std::vector<int>& start, std::vector<int>& index);
 
-/// A fill-reducing order (new -> old) of such a pattern in which the nodes of constraint
-/// set 0 come first, then set 1, ...: CHOLMOD's constrained minimum degree (CAMD),
-/// postordered along the elimination tree (larger supernodes), then stably sorted by set
-/// (a postorder restricted to the earlier sets is still one: the later sets' rows only
-/// give the earlier sets' roots parents). Postorder the expanded DOF order no further
-/// (analyze(..., postorder = false)) if the sets must stay in this order.
+/// A fill-reducing order (new -> old) of such a pattern that eliminates constraint set 0
+/// first, then set 1, ... (CHOLMOD's constrained minimum degree, CAMD), postordered along
+/// the elimination tree (larger supernodes), and with the nodes of the last set (the
+/// largest constraint) moved behind all others, in their order (a postorder restricted to
+/// the other nodes is still one: the last set's rows only give their roots parents).
+/// Postorder the expanded DOF order no further (analyze(..., postorder = false)) if the
+/// last set must stay last.
 std::vector<int> constrainedNodeOrder(const std::vector<int>& start, const std::vector<int>& index,
                                       const std::vector<int>& constraint);
 

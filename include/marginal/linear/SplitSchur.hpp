@@ -31,8 +31,11 @@
 // the system floppy with its zero modes). rcond is (min / max diag L)^2 over the pivots of
 // the combined factor (the halves' own columns and Sigma's), as for one factorization.
 //
-// Each half is ordered by constrained minimum degree (CAMD: its own nodes first, S last),
-// postordered on the node graph, and expanded to the DOFs (blocks of blockSize).
+// Each half's own nodes are ordered by the geometric nested dissection
+// (GeometricDissection.hpp; its sets by constrained minimum degree, CAMD), S after them,
+// postordered on the node graph, and expanded to the DOFs (blocks of blockSize). At
+// N = 65536 that needs 2.9e9 flops in all against 3.5e9 with CAMD alone; at N = 10^6 it is
+// what keeps the halves' fill near that of one nested dissection.
 #pragma once
 
 #include <string>

@@ -27,7 +27,7 @@ echo "cores: $(nproc); load average: $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "linked libraries (ldd $drv):"
 ldd "$drv" | grep -E 'blas|lapack|cholmod|metis|gomp' | sed 's/^/  /'
 for l in libblas.so.3 liblapack.so.3; do
-  f=$(ldconfig -p | awk -v l="$l" '$1 == l && /x86-64/ {print $NF; exit}')
+  f=$(ldconfig -p | awk -v l="$l" '$1 == l && /x86-64/ && !found {print $NF; found = 1}')
   [ -n "$f" ] && echo "  $l -> $(readlink -f "$f")"
 done
 

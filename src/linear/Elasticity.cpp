@@ -71,7 +71,7 @@ ElasticityResult<D> elasticity(const InteractionTerms<D>& terms, const Elasticit
     const bool trySplit = !opt.keepNonAffine &&
                           (opt.split == Split::Always ||
                            (opt.split == Split::Auto && opt.ordering == SparseCholesky::Ordering::Best &&
-                            omp_get_max_threads() >= 2));
+                            omp_get_max_threads() >= 2 && omp_get_max_threads() < 4));
     LinearResponse<D> resp(terms, strains, opt.assemble, opt.ordering, opt.rcondFloppy, /*deferFactor=*/trySplit);
     const auto& R = resp.hessian();
     const auto& H = R.blocks;

@@ -43,9 +43,11 @@ struct ElasticityOptions {
     ZeroModeOptions zeroModes;       ///< counting the zero modes of a floppy K_pp
     SparseCholesky::Ordering ordering = SparseCholesky::Ordering::Best;
     /// The Schur complement by the two-way split (SplitSchur.hpp: two halves factored at the
-    /// same time): Auto = when two OpenMP threads are allowed, the ordering is Best, K_pp has
-    /// at least splitMinDofs DOFs and the non-affine fields are not kept; Always = whenever
-    /// the fields are not kept (also on one thread); Never = one factorization of K_pp.
+    /// same time): Auto = when two or three OpenMP threads are allowed (measured on 2 cores;
+    /// with 4 or more the one factorization keeps them all for its BLAS), the ordering is
+    /// Best, K_pp has at least splitMinDofs DOFs and the non-affine fields are not kept;
+    /// Always = whenever the fields are not kept (also on one thread); Never = one
+    /// factorization of K_pp.
     /// A split that finds K_pp not positive definite (or rcond below rcondFloppy) falls back
     /// to the one factorization, which reports the system floppy.
     enum class Split { Auto, Always, Never };

@@ -260,7 +260,9 @@ void addModuli(CLI::App& app, std::vector<Command>& cmds) {
     sub->add_option("--ordering", *ordering,
                     "fill-reducing ordering of K_pp, on the node graph: best (AMD; if its factor needs more than\n"
                     "1e10 flops, also the geometric nested dissection, and the one with fewer flops is kept), amd,\n"
-                    "metis, geometric (nested dissection from the positions)")
+                    "metis, geometric (nested dissection from the positions). With best, on 2-3 threads and\n"
+                    "at least 20000 DOFs, the two halves of a split K_pp are factored at once instead (exact;\n"
+                    "schur_route in --json says which route ran)")
         ->capture_default_str()->check(CLI::IsMember({"best", "amd", "metis", "geometric"}));
     sub->add_option("--dense-limit", *denseLimit,
                     "floppy systems: count zero modes densely up to this many DOFs, beyond by shift-invert Lanczos")

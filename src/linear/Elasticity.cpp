@@ -2,6 +2,7 @@
 #include "marginal/linear/Elasticity.hpp"
 
 #include <chrono>
+#include <exception>
 
 #include <Eigen/Eigenvalues>
 
@@ -71,7 +72,7 @@ ElasticityResult<D> elasticity(const InteractionTerms<D>& terms, const Elasticit
     const bool trySplit = !opt.keepNonAffine &&
                           (opt.split == Split::Always ||
                            (opt.split == Split::Auto && opt.ordering == SparseCholesky::Ordering::Best &&
-                            omp_get_max_threads() >= 2 && omp_get_max_threads() < 4));
+                            D == 2 && omp_get_max_threads() >= 2 && omp_get_max_threads() < 4));
     LinearResponse<D> resp(terms, strains, opt.assemble, opt.ordering, opt.rcondFloppy, /*deferFactor=*/trySplit);
     const auto& R = resp.hessian();
     const auto& H = R.blocks;
@@ -92,7 +93,13 @@ ElasticityResult<D> elasticity(const InteractionTerms<D>& terms, const Elasticit
     res.schurRoute = "one factorization of K_pp";
     if (trySplit && n > 0 && resp.coordinates().fractional.cols() > 0 &&
         (opt.split == Split::Always || n >= opt.splitMinDofs)) {
-        const SplitSchurResult sr = splitQuadraticForm(H.Kpp, H.Kpe, D, resp.coordinates());
+        SplitSchurResult sr;
+        try {
+            sr = splitQuadraticForm(H.Kpp, H.Kpe, D, resp.coordinates());
+        } catch (const std::exception& e) {  // out of memory or a CHOLMOD error: the one factorization
+            sr = SplitSchurResult{};
+            sr.note = fmt::format("the split failed: {}", e.what());
+        }
         if (sr.done && sr.rcond >= opt.rcondFloppy) {
             splitQuadratic = sr.quadratic;
             res.cholesky = sr.stats;

@@ -98,6 +98,10 @@ SplitSchurResult splitQuadraticForm(const SparseMat& upper, const MatX& Bfull, i
         res.note = fmt::format("no balanced split (halves {} and {} nodes, separator {})", H[0].own, H[1].own, ns);
         return res;
     }
+    if (ms > kMaxSeparatorDofs) {
+        res.note = fmt::format("separator too large for its dense blocks ({} DOFs > {})", ms, kMaxSeparatorDofs);
+        return res;
+    }
     // K_SS (dense, S-local DOF order) and its Gershgorin bound: the halves' shift c
     MatX Kss = MatX::Zero(ms, ms);
     for (Index col = 0; col < n; ++col) {
@@ -247,12 +251,13 @@ SplitSchurResult splitQuadraticForm(const SparseMat& upper, const MatX& Bfull, i
     }
     for (const auto& h : H)
         if (!h.error.empty() && h.error != "a half is not positive definite") throw Error(h.error);
-    res.stats.analyzeSeconds = std::max(H[0].analyze, H[1].analyze);
-    res.stats.factorSeconds = std::max(H[0].factor, H[1].factor);
+    // wall times: the slower half when they ran at once, else both
+    res.stats.analyzeSeconds = two ? std::max(H[0].analyze, H[1].analyze) : H[0].analyze + H[1].analyze;
+    res.stats.factorSeconds = two ? std::max(H[0].factor, H[1].factor) : H[0].factor + H[1].factor;
     res.stats.flops = H[0].flops + H[1].flops;
     res.stats.nnzL = H[0].nnzL + H[1].nnzL;
     if (!H[0].ok || !H[1].ok) {
-        res.note = "a half is not positive definite (K_pp is not)";
+        res.note = "split: a half is not positive definite (K_pp is not)";
         return res;
     }
     // Sigma = K_SS - (c I - T_A) - (c I - T_B), G = F_S + g_A + g_B
@@ -265,7 +270,7 @@ SplitSchurResult splitQuadraticForm(const SparseMat& upper, const MatX& Bfull, i
     res.stats.flops += sd * sd * sd / 3.0;
     res.stats.nnzL += sd * (sd + 1.0) / 2.0;
     if (llt.info() != Eigen::Success) {
-        res.note = "the separator's Schur complement is not positive definite (K_pp is not)";
+        res.note = "split: the separator's Schur complement is not positive definite (K_pp is not)";
         return res;
     }
     MatX G(ms, m);

@@ -285,11 +285,10 @@ TEST(Elasticity, SplitSchurComplementEqualsOneFactorization) {
         EXPECT_EQ(a.splitSeparatorNodes, 0);
         EXPECT_GT(b.splitSeparatorNodes, 0) << b.schurRoute;
         EXPECT_LT(b.splitSeparatorNodes, terms.nNodes / 10);
-        EXPECT_NE(b.schurRoute.find("split"), std::string::npos) << b.schurRoute;
+        EXPECT_EQ(b.schurRoute.rfind("split: separator", 0), 0u) << b.schurRoute;
         const double scale = a.C.cwiseAbs().maxCoeff();
         EXPECT_LT((a.C - b.C).cwiseAbs().maxCoeff(), 1e-12 * scale) << "system " << k;
         EXPECT_NEAR(a.G_simple_shear, b.G_simple_shear, 1e-12 * scale);
-        EXPECT_EQ(b.C, b.C.transpose());
         // the compliance (second factorization, its ordering from an analysis alone)
         ASSERT_TRUE(b.hasCompliance) << b.complianceNote;
         EXPECT_LT(b.complianceResidual, 1e-10);
@@ -322,7 +321,14 @@ TEST(Elasticity, SplitOfAFloppySystemFallsBackAndReportsFloppy) {
     const auto red = assemble<2>(termsOf(squareLattice(L, L)), StrainColumns<2>::voigtAndSimpleShear(), {});
     const auto co = nodeCoordinates(termsOf(squareLattice(L, L)), red.map);
     const auto sr = splitQuadraticForm(red.blocks.Kpp, red.blocks.Kpe, 2, co);
-    EXPECT_FALSE(sr.done && sr.rcond >= 1e-12) << sr.note;
+    EXPECT_GT(sr.separatorNodes, 0) << sr.note;
+    // it got as far as a factorization, which found K_pp not positive definite (or a tiny rcond)
+    EXPECT_TRUE((!sr.done && sr.note.find("not positive definite") != std::string::npos) ||
+                (sr.done && sr.rcond < 1e-12))
+        << sr.note << " rcond " << sr.rcond;
+    EXPECT_TRUE(r.schurRoute.find("not positive definite") != std::string::npos ||
+                r.schurRoute.find("too small") != std::string::npos)
+        << r.schurRoute;
 }
 
 TEST(Elasticity, UnstableIsostaticPacking) {

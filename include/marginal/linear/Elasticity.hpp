@@ -43,13 +43,16 @@ struct ElasticityOptions {
     ZeroModeOptions zeroModes;       ///< counting the zero modes of a floppy K_pp
     SparseCholesky::Ordering ordering = SparseCholesky::Ordering::Best;
     /// The Schur complement by the two-way split (SplitSchur.hpp: two halves factored at the
-    /// same time): Auto = when two or three OpenMP threads are allowed (measured on 2 cores;
-    /// with 4 or more the one factorization keeps them all for its BLAS), the ordering is
-    /// Best, K_pp has at least splitMinDofs DOFs and the non-affine fields are not kept;
+    /// same time): Auto = in 2D when two or three OpenMP threads are allowed (measured on 2
+    /// cores; with 4 or more the one factorization keeps them all for its BLAS; 3D
+    /// separators are too large to be worth it), the ordering is Best, K_pp has at least
+    /// splitMinDofs DOFs and the non-affine fields are not kept;
     /// Always = whenever the fields are not kept (also on one thread); Never = one
     /// factorization of K_pp.
-    /// A split that finds K_pp not positive definite (or rcond below rcondFloppy) falls back
-    /// to the one factorization, which reports the system floppy.
+    /// A split that finds K_pp not positive definite (or rcond below rcondFloppy), or fails
+    /// otherwise, falls back to the one factorization, which reports the system floppy. The
+    /// split's rcond comes from the pivots of its own order (halves, then separator), so
+    /// near rcondFloppy the two routes may judge a system differently.
     enum class Split { Auto, Always, Never };
     Split split = Split::Auto;
     Index splitMinDofs = 20000;

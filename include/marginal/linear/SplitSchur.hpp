@@ -55,11 +55,19 @@ struct SplitSchurResult {
     std::string note;            ///< why not split, or what failed
 };
 
+/// Largest separator (DOFs) split: its dense blocks (about eight ms x ms matrices at the
+/// peak: K_SS, each half's L_T and T, Sigma and its factor) stay below ~2.3 GB. A 2D
+/// packing of N = 1.6e6 has ms ~ 4400; a 3D one of N = 1e5 already ~13000.
+inline constexpr Index kMaxSeparatorDofs = 6000;
+
 /// B^T A^-1 B by the two-way split (see above). A: upper triangle, blockSize DOFs per node
 /// (contiguous), coords: the nodes' fractional coordinates and cell widths. Splits only
-/// when each half keeps at least a quarter of the nodes and S has at most a tenth of them
-/// (else done = false with a note). Runs the halves on two OpenMP threads if two are
-/// allowed, else one after the other (the same numbers).
+/// when each half keeps at least a quarter of the nodes, S has at most a tenth of them and
+/// at most kMaxSeparatorDofs DOFs (else done = false with a note). Runs the halves on two
+/// OpenMP threads if two are allowed, else one after the other (the same numbers). Sets
+/// OpenBLAS (the pthreads build this project links) to one thread while the halves run.
+/// Throws on a failure other than a matrix that is not positive definite (out of memory,
+/// CHOLMOD errors); elasticity() then takes the one factorization.
 SplitSchurResult splitQuadraticForm(const SparseMat& upper, const MatX& B, int blockSize,
                                     const NodeCoordinates& coords);
 

@@ -97,7 +97,6 @@ ElasticityResult<D> elasticity(const InteractionTerms<D>& terms, const Elasticit
         try {
             sr = splitQuadraticForm(H.Kpp, H.Kpe, D, resp.coordinates());
         } catch (const std::exception& e) {  // out of memory or a CHOLMOD error: the one factorization
-            sr = SplitSchurResult{};
             sr.note = fmt::format("the split failed: {}", e.what());
         }
         if (sr.done && sr.rcond >= opt.rcondFloppy) {

@@ -227,6 +227,35 @@ private:
 
 }  // namespace
 
+void patternAdjacency(const std::vector<int>& start, const std::vector<int>& index, const std::vector<int>& keep,
+                      std::vector<int>& adjStart, std::vector<int>& adj) {
+    const int nn = static_cast<int>(start.size()) - 1;
+    MARGINAL_CHECK(keep.empty() || static_cast<int>(keep.size()) == nn, "pattern adjacency: {} entries of keep for {} nodes",
+                   keep.size(), nn);
+    auto id = [&](int u) { return keep.empty() ? u : keep[u]; };
+    int nk = 0;
+    for (int u = 0; u < nn; ++u) nk = std::max(nk, id(u) + 1);
+    adjStart.assign(nk + 1, 0);
+    auto edges = [&](auto&& visit) {
+        for (int c = 0; c < nn; ++c)
+            for (int q = start[c]; q < start[c + 1]; ++q) {
+                const int u = id(c), v = id(index[q]);
+                if (u >= 0 && v >= 0 && u != v) visit(u, v);
+            }
+    };
+    edges([&](int u, int v) {
+        ++adjStart[u + 1];
+        ++adjStart[v + 1];
+    });
+    for (int k = 0; k < nk; ++k) adjStart[k + 1] += adjStart[k];
+    adj.resize(adjStart[nk]);
+    std::vector<int> fill(adjStart.begin(), adjStart.end() - 1);
+    edges([&](int u, int v) {
+        adj[fill[u]++] = v;
+        adj[fill[v]++] = u;
+    });
+}
+
 std::vector<int> geometricDissection(const std::vector<int>& adjStart, const std::vector<int>& adj, const MatX& s,
                                      const VecX& widths, int leafSize) {
     const Index n = s.cols();

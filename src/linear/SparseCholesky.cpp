@@ -267,22 +267,8 @@ void SparseCholesky::analyze(const SparseMat& upper, Ordering ordering, int bloc
             ok = cholmod_metis(&G, nullptr, 0, 0, pb.data(), &c);
         } else {
             // the dissection's sets, each ordered by constrained minimum degree (CAMD)
-            std::vector<int> as(nb + 1, 0), adj;
-            for (Index cb = 0; cb < nb; ++cb)
-                for (int q = gp[cb]; q < gp[cb + 1]; ++q)
-                    if (gi[q] != cb) {
-                        ++as[cb + 1];
-                        ++as[gi[q] + 1];
-                    }
-            for (Index k = 0; k < nb; ++k) as[k + 1] += as[k];
-            adj.resize(as[nb]);
-            std::vector<int> fill(as.begin(), as.end() - 1);
-            for (Index cb = 0; cb < nb; ++cb)
-                for (int q = gp[cb]; q < gp[cb + 1]; ++q)
-                    if (gi[q] != cb) {
-                        adj[fill[cb]++] = gi[q];
-                        adj[fill[gi[q]]++] = static_cast<int>(cb);
-                    }
+            std::vector<int> as, adj;
+            patternAdjacency(gp, gi, {}, as, adj);
             std::vector<int> sets = geometricDissection(as, adj, coords->fractional, coords->widths);
             ok = cholmod_camd(&G, nullptr, 0, sets.data(), pb.data(), &c);
         }

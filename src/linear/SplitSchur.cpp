@@ -36,7 +36,8 @@ struct Half {
     double flops = 0.0, nnzL = 0.0, analyze = 0.0, factor = 0.0;
     double dmin = 0.0, dmax = 0.0;
     bool ok = false;
-    std::string error;
+    bool notPositiveDefinite = false;  // its factorization failed (then A is not positive definite)
+    std::string error;                 // any other failure
 };
 
 }  // namespace
@@ -92,8 +93,6 @@ SplitSchurResult splitQuadraticForm(const SparseMat& upper, const MatX& Bfull, i
         std::sort(h.nodes.begin(), h.nodes.end());
     }
     res.separatorNodes = ns;
-    res.halfNodes[0] = H[0].own;
-    res.halfNodes[1] = H[1].own;
     if (4 * std::min(H[0].own, H[1].own) < nb || 10 * ns > nb || ns == 0) {
         res.note = fmt::format("no balanced split (halves {} and {} nodes, separator {})", H[0].own, H[1].own, ns);
         return res;
@@ -104,17 +103,17 @@ SplitSchurResult splitQuadraticForm(const SparseMat& upper, const MatX& Bfull, i
     }
     // K_SS (dense, S-local DOF order) and its Gershgorin bound: the halves' shift c
     MatX Kss = MatX::Zero(ms, ms);
-    for (Index col = 0; col < n; ++col) {
-        if (!inS[col / b]) continue;
-        const Index jc = b * sLocal[col / b] + col % b;
-        for (int q = op[col]; q < op[col + 1]; ++q) {
-            const Index r = ip[q];
-            if (!inS[r / b]) continue;
-            const Index ir = b * sLocal[r / b] + r % b;
-            Kss(ir, jc) = vp[q];
-            Kss(jc, ir) = vp[q];
+    for (Index t = 0; t < ns; ++t)
+        for (int a = 0; a < b; ++a) {
+            const Index col = b * sNodes[t] + a, jc = b * t + a;
+            for (int q = op[col]; q < op[col + 1]; ++q) {
+                const Index r = ip[q];
+                if (!inS[r / b]) continue;
+                const Index ir = b * sLocal[r / b] + r % b;
+                Kss(ir, jc) = vp[q];
+                Kss(jc, ir) = vp[q];
+            }
         }
-    }
     const double gersh = Kss.cwiseAbs().rowwise().sum().maxCoeff();
     const double shift = gersh > 0.0 ? 1.1 * gersh : 1.0;
 
@@ -158,28 +157,8 @@ SplitSchurResult splitQuadraticForm(const SparseMat& upper, const MatX& Bfull, i
                 ownIndex[t] = static_cast<int>(ownNodes.size());
                 ownNodes.push_back(static_cast<int>(t));
             }
-        std::vector<int> as(ownNodes.size() + 1, 0), adj;
-        for (Index cb = 0; cb < nn; ++cb)
-            for (int q = gp[cb]; q < gp[cb + 1]; ++q) {
-                const int u = ownIndex[cb], v = ownIndex[gi[q]];
-                if (u >= 0 && v >= 0 && u != v) {
-                    ++as[u + 1];
-                    ++as[v + 1];
-                }
-            }
-        for (std::size_t k = 0; k < ownNodes.size(); ++k) as[k + 1] += as[k];
-        adj.resize(as.back());
-        {
-            std::vector<int> fill(as.begin(), as.end() - 1);
-            for (Index cb = 0; cb < nn; ++cb)
-                for (int q = gp[cb]; q < gp[cb + 1]; ++q) {
-                    const int u = ownIndex[cb], v = ownIndex[gi[q]];
-                    if (u >= 0 && v >= 0 && u != v) {
-                        adj[fill[u]++] = v;
-                        adj[fill[v]++] = u;
-                    }
-                }
-        }
+        std::vector<int> as, adj;
+        patternAdjacency(gp, gi, ownIndex, as, adj);
         MatX sOwn(coords.fractional.rows(), static_cast<Index>(ownNodes.size()));
         for (std::size_t k = 0; k < ownNodes.size(); ++k)
             sOwn.col(static_cast<Index>(k)) = coords.fractional.col(h.nodes[ownNodes[k]]);
@@ -199,7 +178,7 @@ SplitSchurResult splitQuadraticForm(const SparseMat& upper, const MatX& Bfull, i
         const double f0 = now();
         if (!chol.factorize(M)) {
             h.factor = now() - f0;
-            h.error = "a half is not positive definite";
+            h.notPositiveDefinite = true;
             return;
         }
         h.factor = now() - f0;
@@ -250,7 +229,7 @@ SplitSchurResult splitQuadraticForm(const SparseMat& upper, const MatX& Bfull, i
         omp_set_max_active_levels(levels);
     }
     for (const auto& h : H)
-        if (!h.error.empty() && h.error != "a half is not positive definite") throw Error(h.error);
+        if (!h.error.empty()) throw Error(h.error);
     // wall times: the slower half when they ran at once, else both
     res.stats.analyzeSeconds = two ? std::max(H[0].analyze, H[1].analyze) : H[0].analyze + H[1].analyze;
     res.stats.factorSeconds = two ? std::max(H[0].factor, H[1].factor) : H[0].factor + H[1].factor;
@@ -284,7 +263,6 @@ SplitSchurResult splitQuadraticForm(const SparseMat& upper, const MatX& Bfull, i
     const double dmin = std::min({H[0].dmin, H[1].dmin, ld.minCoeff()});
     const double dmax = std::max({H[0].dmax, H[1].dmax, ld.maxCoeff()});
     res.rcond = dmax > 0.0 ? (dmin / dmax) * (dmin / dmax) : 0.0;
-    res.positiveDefinite = true;
     res.done = true;
     res.stats.ordering = "split: geometric";
     res.stats.blockSize = b;

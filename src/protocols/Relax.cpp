@@ -147,7 +147,8 @@ namespace {
 // Levenberg shift regularizes their free directions and the translations; the rigid
 // backbone keeps its exact Hessian, so convergence there is quadratic.
 constexpr double kRattlerShift = 1e-4;  // [k]
-constexpr double kMaxShiftFixedCell = 1e-6;  // [k], see newtonSteps
+constexpr double kMaxShiftFixedCell = 1e-6;      // [k], see newtonSteps
+constexpr double kMaxShiftStressControl = 1e-1;  // [k], see newtonSteps
 
 // MARGINAL_DEBUG_NEWTON set: every FIRE stage and Newton attempt says on stderr how it went.
 bool debugNewton() {
@@ -271,7 +272,7 @@ int newtonSteps(Packing<D>& p, PackingModel<D>& model, double tol, int maxSteps,
         // definite means a configuration outside the quadratic basin of a settled contact
         // network: the attempt ends there (docs/bench-fire.md, sixth session: such attempts
         // climbed through six factorizations per step and never converged), and FIRE goes on.
-        const double maxShift = !po ? kMaxShiftFixedCell : 1e-1;
+        const double maxShift = !po ? kMaxShiftFixedCell : kMaxShiftStressControl;
         bool factored = false;
         for (; shift <= maxShift; shift *= 10.0) {
             for (Index i = 0; i < p.size(); ++i)

@@ -35,6 +35,13 @@ namespace marginal {
 /// dissection. adjStart / adj: symmetric adjacency without self loops (node u's
 /// neighbours adj[adjStart[u] .. adjStart[u + 1])); s: fractional coordinates [D, n] in
 /// [0, 1); widths: the cell's widths along its lattice directions [D].
+/// The symmetric adjacency without self loops (geometricDissection's input) of an
+/// upper-triangle pattern (start, index: blockPattern in SparseCholesky.hpp), restricted to
+/// the pattern nodes u with keep[u] >= 0 and renumbered to keep[u]; an empty keep keeps
+/// every node as it is.
+void patternAdjacency(const std::vector<int>& start, const std::vector<int>& index, const std::vector<int>& keep,
+                      std::vector<int>& adjStart, std::vector<int>& adj);
+
 std::vector<int> geometricDissection(const std::vector<int>& adjStart, const std::vector<int>& adj, const MatX& s,
                                      const VecX& widths, int leafSize = 64);
 

@@ -46,11 +46,9 @@ namespace marginal {
 
 struct SplitSchurResult {
     bool done = false;           ///< false: not split (see note), or not positive definite
-    bool positiveDefinite = false;
     MatX quadratic;              ///< B^T A^-1 B [m, m] (when done)
     double rcond = 0.0;          ///< (min / max diag L)^2 of the combined factor
-    Index separatorNodes = 0;
-    Index halfNodes[2] = {0, 0};  ///< nodes of A and B (without S)
+    Index separatorNodes = 0;     ///< nodes of S (the halves' sizes are in the note)
     CholeskyStats stats;         ///< flops and nnz(L) summed over the halves (+ Sigma), wall times
     std::string note;            ///< why not split, or what failed
 };

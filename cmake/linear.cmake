@@ -1,5 +1,6 @@
 # The linear area (issue 3): Hessian assembly, CHOLMOD, elasticity, networks.
 list(APPEND MARGINAL_SOURCES
+  src/core/HugePages.cpp
   src/linear/SparseCholesky.cpp
   src/linear/GeometricDissection.cpp
   src/linear/SplitSchur.cpp

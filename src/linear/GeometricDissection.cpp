@@ -130,90 +130,8 @@ private:
         for (int u : sep) m_set[u] = set;
     }
 
-    // A minimum vertex cover of the bipartite edges (left u, right v), by Koenig's theorem:
-    // a maximum matching (augmenting paths), then Z = the vertices reachable from the
-    // unmatched left vertices by alternating paths; the cover is (left \ Z) + (right n Z).
-    // Returned in the order the vertices first appear in the edge list (deterministic).
     std::vector<int> minimumCover(const std::vector<std::pair<int, int>>& edges) {
-        std::vector<int> left, right;
-        for (const auto& [u, v] : edges) {
-            if (m_local[u] < 0) {
-                m_local[u] = static_cast<int>(left.size());
-                left.push_back(u);
-            }
-            if (m_local[v] < 0) {
-                m_local[v] = static_cast<int>(right.size());
-                right.push_back(v);
-            }
-        }
-        const int nl = static_cast<int>(left.size()), nr = static_cast<int>(right.size());
-        std::vector<int> start(nl + 1, 0), to(edges.size());
-        for (const auto& e : edges) ++start[m_local[e.first] + 1];
-        for (int k = 0; k < nl; ++k) start[k + 1] += start[k];
-        {
-            std::vector<int> fill(start.begin(), start.end() - 1);
-            for (const auto& [u, v] : edges) to[fill[m_local[u]]++] = m_local[v];
-        }
-        for (int u : left) m_local[u] = -1;
-        for (int v : right) m_local[v] = -1;
-        std::vector<int> matchL(nl, -1), matchR(nr, -1), seen(nr, -1);
-        // augmenting path from left vertex l (iterative depth-first search)
-        std::vector<std::pair<int, int>> stack;  // (left vertex, next edge)
-        for (int l0 = 0; l0 < nl; ++l0) {
-            stack.assign(1, {l0, start[l0]});
-            bool found = false;
-            while (!stack.empty() && !found) {
-                auto& [l, q] = stack.back();
-                if (q == start[l + 1]) {
-                    stack.pop_back();
-                    continue;
-                }
-                const int r = to[q++];
-                if (seen[r] == l0) continue;
-                seen[r] = l0;
-                if (matchR[r] < 0) {
-                    // flip the path: every left vertex on the stack takes the right vertex
-                    // it went to (the one before its next edge)
-                    int rr = r;
-                    for (auto it = stack.rbegin(); it != stack.rend(); ++it) {
-                        const int lv = it->first;
-                        const int prev = matchL[lv];
-                        matchL[lv] = rr;
-                        matchR[rr] = lv;
-                        rr = prev;
-                    }
-                    found = true;
-                } else {
-                    stack.push_back({matchR[r], start[matchR[r]]});
-                }
-            }
-        }
-        std::vector<char> zl(nl, 0), zr(nr, 0);
-        std::vector<int> queue;
-        for (int l = 0; l < nl; ++l)
-            if (matchL[l] < 0) {
-                zl[l] = 1;
-                queue.push_back(l);
-            }
-        for (std::size_t h = 0; h < queue.size(); ++h) {
-            const int l = queue[h];
-            for (int q = start[l]; q < start[l + 1]; ++q) {
-                const int r = to[q];
-                if (zr[r] || matchL[l] == r) continue;
-                zr[r] = 1;
-                const int l2 = matchR[r];
-                if (l2 >= 0 && !zl[l2]) {
-                    zl[l2] = 1;
-                    queue.push_back(l2);
-                }
-            }
-        }
-        std::vector<int> cover;
-        for (int l = 0; l < nl; ++l)
-            if (!zl[l]) cover.push_back(left[l]);
-        for (int r = 0; r < nr; ++r)
-            if (zr[r]) cover.push_back(right[r]);
-        return cover;
+        return minimumVertexCover(edges, m_local);
     }
 
     const std::vector<int>& m_start;
@@ -226,6 +144,88 @@ private:
 };
 
 }  // namespace
+
+std::vector<int> minimumVertexCover(const std::vector<std::pair<int, int>>& edges, std::vector<int>& local) {
+    std::vector<int> left, right;
+    for (const auto& [u, v] : edges) {
+        if (local[u] < 0) {
+            local[u] = static_cast<int>(left.size());
+            left.push_back(u);
+        }
+        if (local[v] < 0) {
+            local[v] = static_cast<int>(right.size());
+            right.push_back(v);
+        }
+    }
+    const int nl = static_cast<int>(left.size()), nr = static_cast<int>(right.size());
+    std::vector<int> start(nl + 1, 0), to(edges.size());
+    for (const auto& e : edges) ++start[local[e.first] + 1];
+    for (int k = 0; k < nl; ++k) start[k + 1] += start[k];
+    {
+        std::vector<int> fill(start.begin(), start.end() - 1);
+        for (const auto& [u, v] : edges) to[fill[local[u]]++] = local[v];
+    }
+    for (int u : left) local[u] = -1;
+    for (int v : right) local[v] = -1;
+    std::vector<int> matchL(nl, -1), matchR(nr, -1), seen(nr, -1);
+    // augmenting path from left vertex l (iterative depth-first search)
+    std::vector<std::pair<int, int>> stack;  // (left vertex, next edge)
+    for (int l0 = 0; l0 < nl; ++l0) {
+        stack.assign(1, {l0, start[l0]});
+        bool found = false;
+        while (!stack.empty() && !found) {
+            auto& [l, q] = stack.back();
+            if (q == start[l + 1]) {
+                stack.pop_back();
+                continue;
+            }
+            const int r = to[q++];
+            if (seen[r] == l0) continue;
+            seen[r] = l0;
+            if (matchR[r] < 0) {
+                // flip the path: every left vertex on the stack takes the right vertex
+                // it went to (the one before its next edge)
+                int rr = r;
+                for (auto it = stack.rbegin(); it != stack.rend(); ++it) {
+                    const int lv = it->first;
+                    const int prev = matchL[lv];
+                    matchL[lv] = rr;
+                    matchR[rr] = lv;
+                    rr = prev;
+                }
+                found = true;
+            } else {
+                stack.push_back({matchR[r], start[matchR[r]]});
+            }
+        }
+    }
+    std::vector<char> zl(nl, 0), zr(nr, 0);
+    std::vector<int> queue;
+    for (int l = 0; l < nl; ++l)
+        if (matchL[l] < 0) {
+            zl[l] = 1;
+            queue.push_back(l);
+        }
+    for (std::size_t h = 0; h < queue.size(); ++h) {
+        const int l = queue[h];
+        for (int q = start[l]; q < start[l + 1]; ++q) {
+            const int r = to[q];
+            if (zr[r] || matchL[l] == r) continue;
+            zr[r] = 1;
+            const int l2 = matchR[r];
+            if (l2 >= 0 && !zl[l2]) {
+                zl[l2] = 1;
+                queue.push_back(l2);
+            }
+        }
+    }
+    std::vector<int> cover;
+    for (int l = 0; l < nl; ++l)
+        if (!zl[l]) cover.push_back(left[l]);
+    for (int r = 0; r < nr; ++r)
+        if (zr[r]) cover.push_back(right[r]);
+    return cover;
+}
 
 void patternAdjacency(const std::vector<int>& start, const std::vector<int>& index, const std::vector<int>& keep,
                       std::vector<int>& adjStart, std::vector<int>& adj) {

@@ -1,6 +1,8 @@
 // CHOLMOD wrapper: see include/marginal/linear/SparseCholesky.hpp.
 #include "marginal/linear/SparseCholesky.hpp"
 
+#include "marginal/core/HugePages.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <algorithm>
@@ -161,6 +163,7 @@ struct SparseCholesky::Impl {
     cholmod_common c;
     cholmod_factor* L = nullptr;
     explicit Impl(Kind kind) {
+        useHugePagesInSuiteSparse();
         cholmod_start(&c);
         c.print = 0;
         c.error_handler = nullptr;

@@ -430,4 +430,57 @@ TEST(HessianFd, DirectAndTripletAssemblyAgree) {
     expectClose(direct.blocks.Kpe, trip.Kpe, 1e-14, "K_pe");
 }
 
+// addPair writes out the two-node term; it must give the generic add<2>'s blocks, in the
+// direct and the triplet path, with one end pinned (node 0) and for the bond to a node's
+// own periodic image (whose K_pp part cancels).
+TEST(HessianFd, PairTermEqualsTheGenericTwoNodeTerm) {
+    const auto s = stressedNetwork();
+    const auto strains = StrainColumns<2>::voigtAndSimpleShear();
+    const auto terms = termsOf(s.net);
+    AssembleOptions opt = allDofs(true);
+    opt.pin = true;
+    const auto ref = assemble<2>(terms, strains, opt);
+    ASSERT_EQ(ref.pinned, 0);
+    bool selfImage = false, pinnedEnd = false;
+    for (const auto& c : terms.pairs) {
+        selfImage |= c.i == c.j;
+        pinnedEnd |= c.i == 0 || c.j == 0;
+    }
+    ASSERT_TRUE(selfImage && pinnedEnd) << "the network should exercise both special cases";
+    const auto couplings = NodeCouplings::build(ref.map, [&](auto&& emit) {
+        for (const auto& c : terms.pairs) emit(c.i, c.j);
+    });
+    const double V = terms.cell.volume();
+    for (bool direct : {true, false}) {
+        auto run = [&](bool generic) {
+            HessianAssembler<2> asmb = direct ? HessianAssembler<2>(ref.map, strains, V, couplings)
+                                              : HessianAssembler<2>(ref.map, strains, V);
+            PairDerivatives<2> d;
+            for (const auto& c : terms.pairs) {
+                Spring{c.stiffness, c.restLength}.evaluate<2>(c.r, true, d);
+                if (!generic) {
+                    asmb.addPair(c.i, c.j, c.r, d.gradient, d.hessian, d.energy);
+                    continue;
+                }
+                Eigen::Matrix<double, 2, 2> X;
+                X << Vec<2>::Zero(), c.r;
+                Eigen::Matrix<double, 4, 1> g;
+                g << -d.gradient, d.gradient;
+                Eigen::Matrix<double, 4, 4> H;
+                H << d.hessian, -d.hessian, -d.hessian, d.hessian;
+                asmb.add<2>({c.i, c.j}, X, g, H, d.energy);
+            }
+            return asmb.finish();
+        };
+        const auto pair = run(false), gen = run(true);
+        const std::string path = direct ? "direct" : "triplets";
+        expectClose(MatX(pair.fullKpp()), MatX(gen.fullKpp()), 1e-14, path + " K_pp");
+        expectClose(pair.Kpe, gen.Kpe, 1e-14, path + " K_pe");
+        expectClose(pair.Kee, gen.Kee, 1e-14, path + " K_ee");
+        expectClose(pair.dUde, gen.dUde, 1e-14, path + " dU/de");
+        expectClose(pair.dUdu, gen.dUdu, 1e-14, path + " dU/du");
+        EXPECT_NEAR(pair.energy, gen.energy, 1e-14 * std::abs(gen.energy)) << path;
+    }
+}
+
 }  // namespace

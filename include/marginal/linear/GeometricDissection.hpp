@@ -6,13 +6,13 @@
 // The nodes carry fractional coordinates s in [0, 1)^D of the cell. An edge whose
 // endpoints differ by more than 1/2 in some s_a crosses the periodic boundary in direction
 // a. Dissection:
-//  1. the torus is opened: for each direction a, the nodes with s_a >= 1/2 that have an
-//     edge across the boundary in a form (together) the root separator, eliminated last;
+//  1. the torus is opened: for each direction a, a minimum vertex cover of the edges
+//     across the boundary in a forms (together) the root separator, eliminated last;
 //     what remains has no edge across any boundary, and its coordinates are continuous;
-//  2. recursively, a node set is cut at the median of the coordinate along which its
-//     bounding box is longest (in length units: s_a times the cell width w_a); the
-//     separator is the smaller of the two one-sided boundaries (the nodes of one half
-//     with an edge into the other), eliminated after both halves; sets of at most
+//  2. recursively, a node set is cut across the longest extent of its bounding box (in
+//     length units: s_a times the cell width w_a), at a few positions around the median;
+//     the separator is a minimum vertex cover of the edges between the two sides, the
+//     smallest of the candidates kept, and eliminated after both halves; sets of at most
 //     leafSize nodes are leaves.
 // The result is a constraint set per node (children before parents, leaves first), for
 // a constrained minimum-degree ordering (CAMD) that orders the nodes within each set: the
@@ -25,6 +25,7 @@
 // neighbours) only make the separators larger, never the factorization wrong.
 #pragma once
 
+#include <utility>
 #include <vector>
 
 #include "marginal/core/Types.hpp"
@@ -41,6 +42,14 @@ namespace marginal {
 /// every node as it is.
 void patternAdjacency(const std::vector<int>& start, const std::vector<int>& index, const std::vector<int>& keep,
                       std::vector<int>& adjStart, std::vector<int>& adj);
+
+/// A minimum vertex cover of a bipartite graph given by its edges (left u, right v): the
+/// fewest nodes that touch every edge, by König's theorem (a maximum matching by
+/// augmenting paths, then Z = the nodes reachable from the unmatched left nodes by
+/// alternating paths; the cover is (left \ Z) + (right n Z)). Returned in the order the
+/// nodes first appear in the edge list (deterministic). `local` is scratch indexed by
+/// node: every entry -1 on entry, and so again on return.
+std::vector<int> minimumVertexCover(const std::vector<std::pair<int, int>>& edges, std::vector<int>& local);
 
 std::vector<int> geometricDissection(const std::vector<int>& adjStart, const std::vector<int>& adj, const MatX& s,
                                      const VecX& widths, int leafSize = 64);

@@ -33,6 +33,7 @@
 
 #include <Eigen/Sparse>
 
+#include "marginal/core/HugePages.hpp"
 #include "marginal/linear/StrainColumns.hpp"
 
 namespace marginal {
@@ -160,36 +161,69 @@ public:
         for (int k = 0; k < M; ++k) {
             const Index dk = m_map.dof[nodes[k]];
             if (dk < 0) continue;
-            m_blocks.dUdu.template segment<D>(dk) += g.template segment<D>(D * k);
-            for (Index a = 0; a < ms; ++a) {
-                const Mat<D>& Ma = m_strains.generators[a];
-                m_blocks.Kpe.col(a).template segment<D>(dk) +=
-                    HY.col(a).template segment<D>(D * k) + Ma.transpose() * g.template segment<D>(D * k);
+            double* acc = nodeSums(nodes[k]);
+            for (int c = 0; c < D; ++c) {
+                acc[kGradient + c] += g[D * k + c];
+                for (Index a = 0; a < ms; ++a)
+                    acc[kMixed + c * ms + a] +=
+                        HY(D * k + c, a) + m_strains.generators[a].col(c).dot(g.template segment<D>(D * k));
             }
             for (int l = 0; l < M; ++l) {
                 const Index dl = m_map.dof[nodes[l]];
                 if (dl < 0 || dk > dl) continue;  // upper triangle: the (l, k) pass adds the rest
                 const auto blk = H.template block<D, D>(D * k, D * l);
-                if (m_couplings) addBlock(nodes[k], nodes[l], dk == dl, blk);
+                if (dk == dl) addDiagonal(acc, blk);
+                else if (m_couplings) addBlock(nodes[k], nodes[l], blk);
                 else addTriplets(dk, dl, blk);
             }
         }
     }
 
-    /// Pair term in relative coordinates: r = X_1 - X_0, gradient dU/dr, Hessian d2U/dr2.
+    /// Pair term in relative coordinates: r = X_1 - X_0, gradient dU/dr, Hessian d2U/dr2
+    /// (symmetric). The same blocks as add<2> with X = (0, r), g = (-dU/dr, dU/dr) and
+    /// H = [[h, -h], [-h, h]], written out: with y_a = M_a r,
+    ///   K_ee[a, b] += y_a . h y_b,   dU/de_a += y_a . dU/dr,
+    ///   K_pe[j, a] += t_a, K_pe[i, a] -= t_a with t_a = h y_a + M_a^T dU/dr,
+    ///   K_pp: h on both diagonal blocks, -h between i and j (nothing when i = j).
+    /// A term costs ~7x less than through the generic add (no dynamic-size products).
     void addPair(Index i, Index j, const Vec<D>& r, const Vec<D>& dUdr, const Mat<D>& d2Udr2,
                  double energy) {
-        Eigen::Matrix<double, D, 2> X;
-        X.col(0).setZero();
-        X.col(1) = r;
-        Eigen::Matrix<double, 2 * D, 1> g;
-        g << -dUdr, dUdr;
-        Eigen::Matrix<double, 2 * D, 2 * D> H;
-        H << d2Udr2, -d2Udr2, -d2Udr2, d2Udr2;
-        add<2>({i, j}, X, g, H, energy);
+        m_blocks.energy += energy;
+        const Index ms = m_strains.size();
+        std::array<Vec<D>, kMaxStrains> y, hy;
+        for (Index a = 0; a < ms; ++a) {
+            y[a] = m_strains.generators[a] * r;
+            hy[a] = d2Udr2 * y[a];
+        }
+        for (Index a = 0; a < ms; ++a) {
+            m_blocks.dUde[a] += y[a].dot(dUdr);
+            for (Index b = 0; b < ms; ++b) m_blocks.Kee(a, b) += y[a].dot(hy[b]);
+        }
+        const Index di = m_map.dof[i], dj = m_map.dof[j];
+        if (i == j) return;  // a bond to the node's own image: every node-local part cancels
+        double* ai = di >= 0 ? nodeSums(i) : nullptr;
+        double* aj = dj >= 0 ? nodeSums(j) : nullptr;
+        for (int c = 0; c < D; ++c) {
+            if (ai) ai[kGradient + c] -= dUdr[c];
+            if (aj) aj[kGradient + c] += dUdr[c];
+            for (Index a = 0; a < ms; ++a) {
+                const double t = hy[a][c] + m_strains.generators[a].col(c).dot(dUdr);
+                if (ai) ai[kMixed + c * ms + a] -= t;
+                if (aj) aj[kMixed + c * ms + a] += t;
+            }
+        }
+        if (ai) addDiagonal(ai, d2Udr2);
+        if (aj) addDiagonal(aj, d2Udr2);
+        if (ai && aj) {
+            const Mat<D> off = -d2Udr2;
+            if (!m_couplings) addTriplets(std::min(di, dj), std::max(di, dj), off);
+            else if (di < dj) addBlock(i, j, off);
+            else addBlock(j, i, off);
+        }
     }
 
     HessianBlocks finish() {
+        flushNodeSums();
         if (!m_couplings) {
             const Index n = m_map.nDofs;
             // make sure every diagonal entry exists (isolated DOFs give a zero pivot, not a gap)
@@ -209,11 +243,62 @@ private:
     void init(double volume) {
         const Index m = m_strains.size();
         MARGINAL_CHECK(m <= kMaxStrains, "Hessian assembly: at most {} strain columns (got {})", kMaxStrains, m);
-        m_blocks.Kpe.setZero(m_map.nDofs, m);
+        m_blocks.Kpe.resize(m_map.nDofs, m);
+        adviseHugePages(m_blocks.Kpe.data(), sizeof(double) * static_cast<std::size_t>(m_blocks.Kpe.size()));
+        m_blocks.Kpe.setZero();
         m_blocks.Kee.setZero(m, m);
         m_blocks.dUde.setZero(m);
         m_blocks.dUdu.setZero(m_map.nDofs);
         m_blocks.volume = volume;
+        m_stride = kMixed + D * m;
+        const std::size_t sums = m_map.dof.size() * static_cast<std::size_t>(m_stride);
+        m_nodeSums.reserve(sums);
+        adviseHugePages(m_nodeSums.data(), sizeof(double) * sums);
+        m_nodeSums.assign(sums, 0.0);
+    }
+
+    // Each node's own parts (its diagonal K_pp block, dU/du and K_pe rows) are summed in
+    // one contiguous record per node and written to the blocks by finish(): a term then
+    // touches one record per node instead of D + 2 distant places (measured: assembly of a
+    // randomly numbered N = 65536 packing is bound by those cache misses).
+    static constexpr int kDiagonalEntries = D * (D + 1) / 2;  // upper triangle, (a <= b) by columns b
+    static constexpr int kGradient = kDiagonalEntries;
+    static constexpr int kMixed = kGradient + D;  // then K_pe: component c, strain a at c * m + a
+    double* nodeSums(Index node) { return m_nodeSums.data() + node * m_stride; }
+
+    template <class Block>
+    static void addDiagonal(double* acc, const Block& blk) {
+        int e = 0;
+        for (int b = 0; b < D; ++b)
+            for (int a = 0; a <= b; ++a) acc[e++] += blk(a, b);
+    }
+
+    void flushNodeSums() {
+        const Index ms = m_strains.size();
+        const Index nNodes = static_cast<Index>(m_map.dof.size());
+        double* val = m_couplings ? m_blocks.Kpp.valuePtr() : nullptr;
+        const int* outer = m_couplings ? m_blocks.Kpp.outerIndexPtr() : nullptr;
+        for (Index q = 0; q < nNodes; ++q) {
+            const Index dq = m_map.dof[q];
+            if (dq < 0) continue;
+            const double* acc = nodeSums(q);
+            int e = 0;
+            for (int b = 0; b < D; ++b)
+                for (int a = 0; a <= b; ++a, ++e) {
+                    if (m_couplings) {
+                        const Index np = m_couplings->start[q + 1] - m_couplings->start[q];
+                        val[outer[dq + b] + D * np + a] += acc[e];
+                    } else if (acc[e] != 0.0 || a == b) {
+                        m_triplets.emplace_back(dq + a, dq + b, acc[e]);
+                    }
+                }
+            for (int c = 0; c < D; ++c) {
+                m_blocks.dUdu[dq + c] += acc[kGradient + c];
+                for (Index a = 0; a < ms; ++a) m_blocks.Kpe(dq + c, a) += acc[kMixed + c * ms + a];
+            }
+        }
+        m_nodeSums.clear();
+        m_nodeSums.shrink_to_fit();
     }
 
     // Column dq + b of the upper triangle (q active, b < D) holds, in increasing row
@@ -234,6 +319,8 @@ private:
         SparseMat& K = m_blocks.Kpp;
         K.resize(n, n);
         K.resizeNonZeros(nnz);
+        adviseHugePages(K.valuePtr(), sizeof(double) * static_cast<std::size_t>(nnz));
+        adviseHugePages(K.innerIndexPtr(), sizeof(int) * static_cast<std::size_t>(nnz));
         int* outer = K.outerIndexPtr();
         int* inner = K.innerIndexPtr();
         Index pos = 0;
@@ -254,16 +341,10 @@ private:
     }
 
     template <class Block>
-    void addBlock(Index nodeK, Index nodeL, bool sameNode, const Block& blk) {
+    void addBlock(Index nodeK, Index nodeL, const Block& blk) {
         double* val = m_blocks.Kpp.valuePtr();
         const int* outer = m_blocks.Kpp.outerIndexPtr();
         const Index dl = m_map.dof[nodeL];
-        if (sameNode) {
-            const Index np = m_couplings->start[nodeL + 1] - m_couplings->start[nodeL];
-            for (int b = 0; b < D; ++b)
-                for (int a = 0; a <= b; ++a) val[outer[dl + b] + D * np + a] += blk(a, b);
-            return;
-        }
         // nodeK < nodeL (DOFs follow node order): find nodeK among nodeL's lower neighbours
         const auto first = m_couplings->neighbour.begin() + m_couplings->start[nodeL];
         const auto last = m_couplings->neighbour.begin() + m_couplings->start[nodeL + 1];
@@ -291,6 +372,8 @@ private:
     const NodeCouplings* m_couplings = nullptr;
     HessianBlocks m_blocks;
     std::vector<Eigen::Triplet<double, int>> m_triplets;
+    std::vector<double> m_nodeSums;  // [N x m_stride], see nodeSums()
+    Index m_stride = 0;
 };
 
 }  // namespace marginal

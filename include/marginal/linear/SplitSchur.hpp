@@ -10,10 +10,11 @@
 //
 // The split. The nodes of the periodic cell are cut at s_a = 0 and s_a = 1/2 along the
 // lattice direction a of the larger width (fractional coordinates, so a tilted cell is cut
-// along its own lattice lines). Every edge between the two sides has one end put in the
-// separator S (at the cut s_a = 1/2 the end with s_a >= 1/2, at the periodic boundary the
-// other one, so the halves lose about as many nodes each). Halves A and B have no edge
-// between them. With A ordered first:
+// along its own lattice lines). The separator S is a minimum vertex cover of the edges
+// between the two sides (König's theorem, from a maximum bipartite matching): the fewest
+// nodes that touch every such edge. At N = 65536 it has 385 nodes where one end of every
+// edge, taken from a fixed side, gave 438 (2.5e9 flops in all instead of 2.9e9). Halves A
+// and B (the two sides less S) have no edge between them. With A ordered first:
 //     A = [[K_AA, 0, K_AS], [0, K_BB, K_BS], [K_SA, K_SB, K_SS]],
 //     B^T A^-1 B = F_A^T K_AA^-1 F_A + F_B^T K_BB^-1 F_B + G^T Sigma^-1 G,
 //     Sigma = K_SS - K_SA K_AA^-1 K_AS - K_SB K_BB^-1 K_BS,
@@ -34,8 +35,9 @@
 // Each half's own nodes are ordered by the geometric nested dissection
 // (GeometricDissection.hpp; its sets by constrained minimum degree, CAMD), S after them,
 // postordered on the node graph, and expanded to the DOFs (blocks of blockSize). At
-// N = 65536 that needs 2.9e9 flops in all against 3.5e9 with CAMD alone; at N = 10^6 it is
-// what keeps the halves' fill near that of one nested dissection.
+// N = 65536 that needed 2.9e9 flops in all against 3.5e9 with CAMD alone (with the earlier,
+// larger separator); at N = 10^6 it is what keeps the halves' fill near that of one nested
+// dissection.
 #pragma once
 
 #include <string>

@@ -1,0 +1,27 @@
+// Transparent huge pages for the large, randomly accessed arrays of the linear algebra:
+// the supernodal factor (CHOLMOD's allocations) and the Hessian being assembled.
+//
+// With 4 KiB pages a factor of tens of MB spans thousands of pages, more than the TLB
+// holds, and the scatter of each supernode's update into its parent (and the assembly's
+// writes into K_pp in a random node numbering) pays a page walk per access; inside a
+// virtual machine each walk is nested and costs more. Linux's transparent huge pages
+// (2 MiB) are off by default for a process unless it asks with madvise(MADV_HUGEPAGE)
+// (Debian's default "madvise" mode). Measured on this project's 2-core machine
+// (docs/bench-elasticity.md, eighth session): the N = 65536 factorization 13-15 % faster,
+// the assembly ~1.5x. Where the kernel has no transparent huge pages the advice is
+// ignored. Results are unchanged (only the page size of the memory differs).
+#pragma once
+
+#include <cstddef>
+
+namespace marginal {
+
+/// Advise the kernel to back [p, p + bytes) with huge pages (only blocks of at least
+/// 4 MiB, and only their whole 2 MiB pages). Call before the memory is first written.
+void adviseHugePages(void* p, std::size_t bytes);
+
+/// Route SuiteSparse's (CHOLMOD's, UMFPACK's) allocations through malloc + the advice
+/// above. Idempotent; called by SparseCholesky before its first analysis.
+void useHugePagesInSuiteSparse();
+
+}  // namespace marginal

@@ -1,0 +1,56 @@
+#include "marginal/core/HugePages.hpp"
+
+#include <cstdint>
+#include <cstdlib>
+#include <mutex>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
+#include <SuiteSparse_config.h>
+
+namespace marginal {
+
+void adviseHugePages(void* p, std::size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    constexpr std::uintptr_t kHuge = std::uintptr_t(1) << 21;
+    if (!p || bytes < (std::size_t(4) << 20)) return;
+    const auto begin = reinterpret_cast<std::uintptr_t>(p);
+    const std::uintptr_t a = (begin + kHuge - 1) & ~(kHuge - 1), e = (begin + bytes) & ~(kHuge - 1);
+    if (e > a) (void)madvise(reinterpret_cast<void*>(a), e - a, MADV_HUGEPAGE);  // advice only: errors ignored
+#else
+    (void)p;
+    (void)bytes;
+#endif
+}
+
+namespace {
+void* adviseMalloc(std::size_t n) {
+    void* p = std::malloc(n);
+    adviseHugePages(p, n);
+    return p;
+}
+void* adviseCalloc(std::size_t n, std::size_t size) {
+    void* p = std::calloc(n, size);
+    if (size != 0 && n <= SIZE_MAX / size) adviseHugePages(p, n * size);
+    return p;
+}
+void* adviseRealloc(void* q, std::size_t n) {
+    void* p = std::realloc(q, n);
+    adviseHugePages(p, n);
+    return p;
+}
+}  // namespace
+
+void useHugePagesInSuiteSparse() {
+    static std::once_flag once;
+    std::call_once(once, [] {
+        SuiteSparse_config.malloc_func = adviseMalloc;
+        SuiteSparse_config.calloc_func = adviseCalloc;
+        SuiteSparse_config.realloc_func = adviseRealloc;
+        SuiteSparse_config.free_func = std::free;
+    });
+}
+
+}  // namespace marginal

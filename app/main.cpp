@@ -4,8 +4,10 @@
 
 #include "Cli.hpp"
 #include "marginal/Version.hpp"
+#include "marginal/core/HugePages.hpp"
 
 int main(int argc, char** argv) {
+    marginal::restartWithHugePages(argv);  // returns unless the program restarts itself
     using namespace marginal::cli;
     CLI::App app{
         "marginal — mechanics of marginal solids: soft-sphere packings near jamming, spring\n"

@@ -2,10 +2,13 @@
 
 #include <cstdint>
 #include <cstdlib>
+#include <fstream>
 #include <mutex>
+#include <string>
 
 #if defined(__linux__)
 #include <sys/mman.h>
+#include <unistd.h>
 #endif
 
 #include <SuiteSparse_config.h>
@@ -51,6 +54,25 @@ void useHugePagesInSuiteSparse() {
         SuiteSparse_config.realloc_func = adviseRealloc;
         SuiteSparse_config.free_func = std::free;
     });
+}
+
+void restartWithHugePages(char** argv) {
+#if defined(__linux__) && defined(__GLIBC__)
+    const char* off = std::getenv("MARGINAL_HUGEPAGES");
+    if (off && std::string(off) == "0") return;
+    const char* t = std::getenv("GLIBC_TUNABLES");
+    std::string tunables = t ? t : "";
+    if (tunables.find("glibc.malloc.hugetlb") != std::string::npos) return;  // set already: no loop
+    std::ifstream mode("/sys/kernel/mm/transparent_hugepage/enabled");
+    std::string line;
+    if (!std::getline(mode, line) || line.find("[madvise]") == std::string::npos) return;
+    tunables += (tunables.empty() ? "" : ":") + std::string("glibc.malloc.hugetlb=1");
+    if (setenv("GLIBC_TUNABLES", tunables.c_str(), 1) != 0) return;
+    execv("/proc/self/exe", argv);
+    // the restart failed: go on as we are (without the tunable's effect)
+#else
+    (void)argv;
+#endif
 }
 
 }  // namespace marginal

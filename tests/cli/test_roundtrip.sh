@@ -3,7 +3,7 @@
 #  - HDF5 -> text -> HDF5 (marginal export) keeps cell, positions, radii (and bonds, angles
 #    for networks) bitwise, and the text of a round trip is byte-identical;
 #  - the same command with the same seed writes byte-identical files (HDF5 and text), a
-#    different seed a different one;
+#    different seed a different one, with or without huge pages;
 #  - h5py (without our code) reads our HDF5 files and finds exactly the numbers of the text
 #    export (tests/cli/h5check.py).
 # Usage: test_roundtrip.sh path/to/marginal [source-dir]
@@ -26,6 +26,11 @@ for ext in h5 txt; do
     cmp "a1.$ext" "a2.$ext" || die "same seed, different .$ext bytes"
     ! cmp -s "a1.$ext" "b.$ext" || die "different seeds gave identical .$ext files"
 done
+# the restart with huge pages (glibc.malloc.hugetlb=1, core/HugePages.hpp) changes no byte
+MARGINAL_HUGEPAGES=0 "$bin" pack --n 64 --pressure 1e-2 --seed 7 -o a3.txt >/dev/null
+cmp a1.txt a3.txt || die "MARGINAL_HUGEPAGES=0 changed the output bytes"
+GLIBC_TUNABLES=glibc.malloc.hugetlb=0 "$bin" pack --n 64 --pressure 1e-2 --seed 7 -o a4.txt >/dev/null
+cmp a1.txt a4.txt || die "GLIBC_TUNABLES=glibc.malloc.hugetlb=0 changed the output bytes"
 "$bin" pack --n 64 --phi 0.87 --seed 7 --fire2 -o f1.h5 >/dev/null
 "$bin" pack --n 64 --phi 0.87 --seed 7 --fire2 -o f2.h5 >/dev/null
 cmp f1.h5 f2.h5 || die "same seed, FIRE 2.0: different bytes"

@@ -24,4 +24,15 @@ void adviseHugePages(void* p, std::size_t bytes);
 /// above. Idempotent; called by SparseCholesky before its first analysis.
 void useHugePagesInSuiteSparse();
 
+/// For a command-line program, first thing in main(): restart the program (execv of
+/// /proc/self/exe with the same arguments) with glibc's malloc told to ask for huge
+/// pages for all its memory (GLIBC_TUNABLES=glibc.malloc.hugetlb=1, glibc >= 2.35), so
+/// that the small hot arrays of a minimization (positions, forces, neighbour list: a few
+/// MB together, in many arrays) get them too. Only on Linux with glibc, where the kernel's
+/// transparent huge pages are in "madvise" mode, and when GLIBC_TUNABLES does not already
+/// name the tunable (so it restarts at most once); MARGINAL_HUGEPAGES=0 turns it off.
+/// Returns only if no restart took place. Measured (docs/bench-fire.md, eighth session):
+/// FIRE at N = 16384 ~12 % faster; results unchanged.
+void restartWithHugePages(char** argv);
+
 }  // namespace marginal

@@ -15,10 +15,20 @@
 
 namespace marginal {
 
+namespace {
+bool hugePagesOff() {
+    static const bool off = [] {
+        const char* v = std::getenv("MARGINAL_HUGEPAGES");
+        return v && std::string(v) == "0";
+    }();
+    return off;
+}
+}  // namespace
+
 void adviseHugePages(void* p, std::size_t bytes) {
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
     constexpr std::uintptr_t kHuge = std::uintptr_t(1) << 21;
-    if (!p || bytes < (std::size_t(4) << 20)) return;
+    if (!p || bytes < (std::size_t(4) << 20) || hugePagesOff()) return;
     const auto begin = reinterpret_cast<std::uintptr_t>(p);
     const std::uintptr_t a = (begin + kHuge - 1) & ~(kHuge - 1), e = (begin + bytes) & ~(kHuge - 1);
     if (e > a) (void)madvise(reinterpret_cast<void*>(a), e - a, MADV_HUGEPAGE);  // advice only: errors ignored
@@ -58,8 +68,7 @@ void useHugePagesInSuiteSparse() {
 
 void restartWithHugePages(char** argv) {
 #if defined(__linux__) && defined(__GLIBC__)
-    const char* off = std::getenv("MARGINAL_HUGEPAGES");
-    if (off && std::string(off) == "0") return;
+    if (hugePagesOff()) return;
     const char* t = std::getenv("GLIBC_TUNABLES");
     std::string tunables = t ? t : "";
     if (tunables.find("glibc.malloc.hugetlb") != std::string::npos) return;  // set already: no loop

@@ -30,7 +30,8 @@ void useHugePagesInSuiteSparse();
 /// that the small hot arrays of a minimization (positions, forces, neighbour list: a few
 /// MB together, in many arrays) get them too. Only on Linux with glibc, where the kernel's
 /// transparent huge pages are in "madvise" mode, and when GLIBC_TUNABLES does not already
-/// name the tunable (so it restarts at most once); MARGINAL_HUGEPAGES=0 turns it off.
+/// name the tunable (so it restarts at most once). MARGINAL_HUGEPAGES=0 in the
+/// environment turns this and adviseHugePages off.
 /// Returns only if no restart took place. Measured (docs/bench-fire.md, eighth session):
 /// FIRE at N = 16384 ~12 % faster; results unchanged.
 void restartWithHugePages(char** argv);

@@ -7,6 +7,7 @@
 #include <string>
 
 #if defined(__linux__)
+#include <sys/auxv.h>
 #include <sys/mman.h>
 #include <unistd.h>
 #endif
@@ -39,18 +40,22 @@ void adviseHugePages(void* p, std::size_t bytes) {
 }
 
 namespace {
+void* plainMalloc(std::size_t n) { return ::malloc(n); }
+void* plainCalloc(std::size_t n, std::size_t size) { return ::calloc(n, size); }
+void* plainRealloc(void* q, std::size_t n) { return ::realloc(q, n); }
+void plainFree(void* p) { ::free(p); }
 void* adviseMalloc(std::size_t n) {
-    void* p = std::malloc(n);
+    void* p = ::malloc(n);
     adviseHugePages(p, n);
     return p;
 }
 void* adviseCalloc(std::size_t n, std::size_t size) {
-    void* p = std::calloc(n, size);
+    void* p = ::calloc(n, size);
     if (size != 0 && n <= SIZE_MAX / size) adviseHugePages(p, n * size);
     return p;
 }
 void* adviseRealloc(void* q, std::size_t n) {
-    void* p = std::realloc(q, n);
+    void* p = ::realloc(q, n);
     adviseHugePages(p, n);
     return p;
 }
@@ -59,26 +64,51 @@ void* adviseRealloc(void* q, std::size_t n) {
 void useHugePagesInSuiteSparse() {
     static std::once_flag once;
     std::call_once(once, [] {
+        // Only over SuiteSparse's own defaults (the C library's malloc family): a host
+        // program that installed its own allocator keeps it. The advised functions allocate
+        // and free with the same malloc, so blocks from before stay valid.
+#if defined(SUITESPARSE_MAIN_VERSION) && SUITESPARSE_MAIN_VERSION >= 7
+        if (SuiteSparse_config_malloc_func_get() != &::malloc || SuiteSparse_config_free_func_get() != &::free) return;
+        SuiteSparse_config_malloc_func_set(adviseMalloc);
+        SuiteSparse_config_calloc_func_set(adviseCalloc);
+        SuiteSparse_config_realloc_func_set(adviseRealloc);
+        (void)plainMalloc, (void)plainCalloc, (void)plainRealloc, (void)plainFree;
+#else
+        if (SuiteSparse_config.malloc_func != &::malloc || SuiteSparse_config.free_func != &::free) return;
         SuiteSparse_config.malloc_func = adviseMalloc;
         SuiteSparse_config.calloc_func = adviseCalloc;
         SuiteSparse_config.realloc_func = adviseRealloc;
-        SuiteSparse_config.free_func = std::free;
+        SuiteSparse_config.free_func = plainFree;
+        (void)plainMalloc, (void)plainCalloc, (void)plainRealloc;
+#endif
     });
 }
 
+namespace {
+// The hooks go in before main(), so that no thread can be inside SuiteSparse while they
+// change (the calls at each use then only find them in place).
+const bool kHooksInstalled = (useHugePagesInSuiteSparse(), true);
+}  // namespace
+
 void restartWithHugePages(char** argv) {
 #if defined(__linux__) && defined(__GLIBC__)
-    if (hugePagesOff()) return;
+    constexpr const char* kMarker = "MARGINAL_HUGEPAGES_RESTARTED";
+    (void)kHooksInstalled;
+    if (hugePagesOff() || std::getenv(kMarker)) return;  // off, or this is the restarted program
+    if (getauxval(AT_SECURE)) return;  // setuid / capabilities: glibc drops the tunable, do not loop
     const char* t = std::getenv("GLIBC_TUNABLES");
-    std::string tunables = t ? t : "";
-    if (tunables.find("glibc.malloc.hugetlb") != std::string::npos) return;  // set already: no loop
+    const std::string before = t ? t : "";
+    if (before.find("glibc.malloc.hugetlb") != std::string::npos) return;  // the user chose already
     std::ifstream mode("/sys/kernel/mm/transparent_hugepage/enabled");
     std::string line;
     if (!std::getline(mode, line) || line.find("[madvise]") == std::string::npos) return;
-    tunables += (tunables.empty() ? "" : ":") + std::string("glibc.malloc.hugetlb=1");
-    if (setenv("GLIBC_TUNABLES", tunables.c_str(), 1) != 0) return;
-    execv("/proc/self/exe", argv);
-    // the restart failed: go on as we are (without the tunable's effect)
+    const std::string tunables = before + (before.empty() ? "" : ":") + "glibc.malloc.hugetlb=1";
+    if (setenv(kMarker, "1", 1) != 0) return;
+    if (setenv("GLIBC_TUNABLES", tunables.c_str(), 1) == 0) execv("/proc/self/exe", argv);
+    // the restart failed: go on as we are, with the environment as it was
+    if (t) setenv("GLIBC_TUNABLES", before.c_str(), 1);
+    else unsetenv("GLIBC_TUNABLES");
+    unsetenv(kMarker);
 #else
     (void)argv;
 #endif

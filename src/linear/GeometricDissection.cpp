@@ -224,6 +224,13 @@ std::vector<int> minimumVertexCover(const std::vector<std::pair<int, int>>& edge
         if (!zl[l]) cover.push_back(left[l]);
     for (int r = 0; r < nr; ++r)
         if (zr[r]) cover.push_back(right[r]);
+    // every edge touched: its left end outside Z, or its right end in Z (König)
+    for (const auto& [u, v] : edges) local[u] = local[v] = 0;
+    for (int u : cover) local[u] = 1;
+    bool covered = true;
+    for (const auto& [u, v] : edges) covered = covered && (local[u] == 1 || local[v] == 1);
+    for (const auto& [u, v] : edges) local[u] = local[v] = -1;
+    MARGINAL_CHECK(covered, "minimum vertex cover: an edge is not covered (a node both a left and a right end?)");
     return cover;
 }
 

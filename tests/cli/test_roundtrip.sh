@@ -29,8 +29,18 @@ done
 # the restart with huge pages (glibc.malloc.hugetlb=1, core/HugePages.hpp) changes no byte
 MARGINAL_HUGEPAGES=0 "$bin" pack --n 64 --pressure 1e-2 --seed 7 -o a3.txt >/dev/null
 cmp a1.txt a3.txt || die "MARGINAL_HUGEPAGES=0 changed the output bytes"
-GLIBC_TUNABLES=glibc.malloc.hugetlb=0 "$bin" pack --n 64 --pressure 1e-2 --seed 7 -o a4.txt >/dev/null
-cmp a1.txt a4.txt || die "GLIBC_TUNABLES=glibc.malloc.hugetlb=0 changed the output bytes"
+GLIBC_TUNABLES=glibc.malloc.arena_max=2 "$bin" pack --n 64 --pressure 1e-2 --seed 7 -o a4.txt >/dev/null
+cmp a1.txt a4.txt || die "another glibc tunable (the restart appends to it) changed the output bytes"
+# and the same moduli (CHOLMOD through the advised allocator), to the last bit
+for hp in 1 0; do
+    MARGINAL_HUGEPAGES=$hp "$bin" moduli "$ref/packing-N256-p1e-4.txt" --json >"moduli-hp$hp.json"
+done
+$py - moduli-hp1.json moduli-hp0.json <<'PY' || die "MARGINAL_HUGEPAGES=0 changed the moduli"
+import json, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:3])
+for k in ("C", "C_affine", "S", "K", "G", "G_simple_shear", "pressure"):
+    assert a[k] == b[k], k
+PY
 "$bin" pack --n 64 --phi 0.87 --seed 7 --fire2 -o f1.h5 >/dev/null
 "$bin" pack --n 64 --phi 0.87 --seed 7 --fire2 -o f2.h5 >/dev/null
 cmp f1.h5 f2.h5 || die "same seed, FIRE 2.0: different bytes"

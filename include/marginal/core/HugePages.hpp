@@ -21,7 +21,9 @@ namespace marginal {
 void adviseHugePages(void* p, std::size_t bytes);
 
 /// Route SuiteSparse's (CHOLMOD's, UMFPACK's) allocations through malloc + the advice
-/// above. Idempotent; called by SparseCholesky before its first analysis.
+/// above, unless a host program installed its own allocator there. Idempotent; done once
+/// before main() (a static initializer of this library), and called again by each
+/// SparseCholesky (a no-op then).
 void useHugePagesInSuiteSparse();
 
 /// For a command-line program, first thing in main(): restart the program (execv of
@@ -29,11 +31,13 @@ void useHugePagesInSuiteSparse();
 /// pages for all its memory (GLIBC_TUNABLES=glibc.malloc.hugetlb=1, glibc >= 2.35), so
 /// that the small hot arrays of a minimization (positions, forces, neighbour list: a few
 /// MB together, in many arrays) get them too. Only on Linux with glibc, where the kernel's
-/// transparent huge pages are in "madvise" mode, and when GLIBC_TUNABLES does not already
-/// name the tunable (so it restarts at most once). MARGINAL_HUGEPAGES=0 in the
-/// environment turns this and adviseHugePages off.
-/// Returns only if no restart took place. Measured (docs/bench-fire.md, eighth session):
-/// FIRE at N = 16384 ~12 % faster; results unchanged.
+/// transparent huge pages are in "madvise" mode, not for a privileged (AT_SECURE)
+/// program, and not when GLIBC_TUNABLES already names the tunable. The restarted program
+/// carries MARGINAL_HUGEPAGES_RESTARTED=1 and never restarts again. MARGINAL_HUGEPAGES=0
+/// in the environment turns this and adviseHugePages off. Returns only if no restart took
+/// place (a failed execv leaves the environment as it was). Measured
+/// (docs/bench-fire.md, eighth session): FIRE at N = 16384 4-12 % faster; results
+/// unchanged.
 void restartWithHugePages(char** argv);
 
 }  // namespace marginal

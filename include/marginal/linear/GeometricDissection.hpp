@@ -43,12 +43,14 @@ namespace marginal {
 void patternAdjacency(const std::vector<int>& start, const std::vector<int>& index, const std::vector<int>& keep,
                       std::vector<int>& adjStart, std::vector<int>& adj);
 
-/// A minimum vertex cover of a bipartite graph given by its edges (left u, right v): the
-/// fewest nodes that touch every edge, by König's theorem (a maximum matching by
-/// augmenting paths, then Z = the nodes reachable from the unmatched left nodes by
-/// alternating paths; the cover is (left \ Z) + (right n Z)). Returned in the order the
-/// nodes first appear in the edge list (deterministic). `local` is scratch indexed by
-/// node: every entry -1 on entry, and so again on return.
+/// A minimum vertex cover of a bipartite graph given by its edges (left u, right v; no
+/// node both a left and a right end): the fewest nodes that touch every edge, by König's
+/// theorem (a maximum matching by augmenting paths, then Z = the nodes reachable from the
+/// unmatched left nodes by alternating paths; the cover is (left \ Z) + (right n Z)).
+/// Returned as its left nodes, then its right nodes, each in the order they first appear
+/// in the edge list (deterministic); checked to touch every edge. `local` is scratch
+/// indexed by node (larger than every node id): every entry -1 on entry, and so again on
+/// return.
 std::vector<int> minimumVertexCover(const std::vector<std::pair<int, int>>& edges, std::vector<int>& local);
 
 std::vector<int> geometricDissection(const std::vector<int>& adjStart, const std::vector<int>& adj, const MatX& s,

@@ -12,8 +12,8 @@
 //   dU/de_a     = sum_k g_k . M_a X_k                           (= V sigma_a)
 //   dU/du_k     = g_k                                           (= minus the force)
 // which is K = A^T K^Delta A written term by term (docs/theory-elasticity.md derives it).
-// Pairs (m = 2), springs and contacts alike, and three-body bending angles (m = 3) all go
-// through add().
+// Three-body bending angles (m = 3) go through add(); pairs (m = 2), springs and contacts
+// alike, through addPair(), the same formulas written out for X = (0, r).
 //
 // Rattlers and pinned nodes are excluded through the DOF map: node i owns DOFs
 // dof[i] .. dof[i] + D - 1, or none when dof[i] < 0.
@@ -21,10 +21,15 @@
 // K_pp is stored as its upper triangle (column-major sparse), ready for CHOLMOD. Two
 // ways to build it:
 //  - with a NodeCouplings pattern (every pair of nodes that some term couples), the
-//    compressed upper triangle is allocated once and add() writes into it directly: no
-//    triplets, about 12 bytes per stored entry (the route assemble() takes);
-//  - without one, add() collects triplets and finish() compresses them (any caller that
-//    does not know its pattern in advance).
+//    compressed upper triangle is allocated once and the off-diagonal blocks are written
+//    into it directly: no triplets, about 12 bytes per stored entry (the route assemble()
+//    takes);
+//  - without one, the terms collect triplets and finish() compresses them (any caller
+//    that does not know its pattern in advance).
+// Either way each node's own parts (its diagonal K_pp block, dU/du, its K_pe rows) are
+// summed in one record per node (nodeSums) and written by finish(): the assembly of a
+// randomly numbered packing is bound by cache and TLB misses, and a term then touches one
+// record per node instead of D + 2 distant places.
 #pragma once
 
 #include <algorithm>
@@ -257,10 +262,9 @@ private:
         m_nodeSums.assign(sums, 0.0);
     }
 
-    // Each node's own parts (its diagonal K_pp block, dU/du and K_pe rows) are summed in
-    // one contiguous record per node and written to the blocks by finish(): a term then
-    // touches one record per node instead of D + 2 distant places (measured: assembly of a
-    // randomly numbered N = 65536 packing is bound by those cache misses).
+    // Each node's own parts in one contiguous record per node (see the file comment), for
+    // every node (inactive ones stay zero), freed by finish(): 13 doubles per node in 2D
+    // with four strains.
     static constexpr int kDiagonalEntries = D * (D + 1) / 2;  // upper triangle, (a <= b) by columns b
     static constexpr int kGradient = kDiagonalEntries;
     static constexpr int kMixed = kGradient + D;  // then K_pe: component c, strain a at c * m + a
@@ -282,11 +286,11 @@ private:
             const Index dq = m_map.dof[q];
             if (dq < 0) continue;
             const double* acc = nodeSums(q);
+            const Index np = m_couplings ? m_couplings->start[q + 1] - m_couplings->start[q] : 0;
             int e = 0;
             for (int b = 0; b < D; ++b)
                 for (int a = 0; a <= b; ++a, ++e) {
                     if (m_couplings) {
-                        const Index np = m_couplings->start[q + 1] - m_couplings->start[q];
                         val[outer[dq + b] + D * np + a] += acc[e];
                     } else if (acc[e] != 0.0 || a == b) {
                         m_triplets.emplace_back(dq + a, dq + b, acc[e]);
@@ -361,7 +365,7 @@ private:
         for (int b = 0; b < D; ++b)
             for (int a = 0; a < D; ++a) {
                 const Index row = dk + a, col = dl + b;
-                if (row > col) continue;  // upper triangle (same-node blocks)
+                if (row > col) continue;  // upper triangle only (never true for dk < dl)
                 const double v = blk(a, b);
                 if (v != 0.0 || row == col) m_triplets.emplace_back(row, col, v);
             }

@@ -40,10 +40,6 @@ void adviseHugePages(void* p, std::size_t bytes) {
 }
 
 namespace {
-void* plainMalloc(std::size_t n) { return ::malloc(n); }
-void* plainCalloc(std::size_t n, std::size_t size) { return ::calloc(n, size); }
-void* plainRealloc(void* q, std::size_t n) { return ::realloc(q, n); }
-void plainFree(void* p) { ::free(p); }
 void* adviseMalloc(std::size_t n) {
     void* p = ::malloc(n);
     adviseHugePages(p, n);
@@ -72,14 +68,11 @@ void useHugePagesInSuiteSparse() {
         SuiteSparse_config_malloc_func_set(adviseMalloc);
         SuiteSparse_config_calloc_func_set(adviseCalloc);
         SuiteSparse_config_realloc_func_set(adviseRealloc);
-        (void)plainMalloc, (void)plainCalloc, (void)plainRealloc, (void)plainFree;
 #else
         if (SuiteSparse_config.malloc_func != &::malloc || SuiteSparse_config.free_func != &::free) return;
         SuiteSparse_config.malloc_func = adviseMalloc;
         SuiteSparse_config.calloc_func = adviseCalloc;
-        SuiteSparse_config.realloc_func = adviseRealloc;
-        SuiteSparse_config.free_func = plainFree;
-        (void)plainMalloc, (void)plainCalloc, (void)plainRealloc;
+        SuiteSparse_config.realloc_func = adviseRealloc;  // free_func stays ::free
 #endif
     });
 }
@@ -87,13 +80,12 @@ void useHugePagesInSuiteSparse() {
 namespace {
 // The hooks go in before main(), so that no thread can be inside SuiteSparse while they
 // change (the calls at each use then only find them in place).
-const bool kHooksInstalled = (useHugePagesInSuiteSparse(), true);
+[[maybe_unused]] const bool kHooksInstalled = (useHugePagesInSuiteSparse(), true);
 }  // namespace
 
 void restartWithHugePages(char** argv) {
 #if defined(__linux__) && defined(__GLIBC__)
     constexpr const char* kMarker = "MARGINAL_HUGEPAGES_RESTARTED";
-    (void)kHooksInstalled;
     if (hugePagesOff() || std::getenv(kMarker)) return;  // off, or this is the restarted program
     if (getauxval(AT_SECURE)) return;  // setuid / capabilities: glibc drops the tunable, do not loop
     const char* t = std::getenv("GLIBC_TUNABLES");

@@ -178,8 +178,7 @@ public:
                 if (dl < 0 || dk > dl) continue;  // upper triangle: the (l, k) pass adds the rest
                 const auto blk = H.template block<D, D>(D * k, D * l);
                 if (dk == dl) addDiagonal(acc, blk);
-                else if (m_couplings) addBlock(nodes[k], nodes[l], blk);
-                else addTriplets(dk, dl, blk);
+                else addOffDiagonal(nodes[k], nodes[l], blk);
             }
         }
     }
@@ -221,9 +220,8 @@ public:
         if (aj) addDiagonal(aj, d2Udr2);
         if (ai && aj) {
             const Mat<D> off = -d2Udr2;
-            if (!m_couplings) addTriplets(std::min(di, dj), std::max(di, dj), off);
-            else if (di < dj) addBlock(i, j, off);
-            else addBlock(j, i, off);
+            if (di < dj) addOffDiagonal(i, j, off);
+            else addOffDiagonal(j, i, off);
         }
     }
 
@@ -344,6 +342,14 @@ private:
         std::fill(K.valuePtr(), K.valuePtr() + nnz, 0.0);
     }
 
+    // The block (nodeK, nodeL) of K_pp with dof[nodeK] < dof[nodeL] (an upper-triangle,
+    // off-diagonal block): into the compressed pattern, or as triplets.
+    template <class Block>
+    void addOffDiagonal(Index nodeK, Index nodeL, const Block& blk) {
+        if (m_couplings) addBlock(nodeK, nodeL, blk);
+        else addTriplets(m_map.dof[nodeK], m_map.dof[nodeL], blk);
+    }
+
     template <class Block>
     void addBlock(Index nodeK, Index nodeL, const Block& blk) {
         double* val = m_blocks.Kpp.valuePtr();
@@ -361,14 +367,10 @@ private:
     }
 
     template <class Block>
-    void addTriplets(Index dk, Index dl, const Block& blk) {
+    void addTriplets(Index dk, Index dl, const Block& blk) {  // dk < dl: every entry above the diagonal
         for (int b = 0; b < D; ++b)
-            for (int a = 0; a < D; ++a) {
-                const Index row = dk + a, col = dl + b;
-                if (row > col) continue;  // upper triangle only (never true for dk < dl)
-                const double v = blk(a, b);
-                if (v != 0.0 || row == col) m_triplets.emplace_back(row, col, v);
-            }
+            for (int a = 0; a < D; ++a)
+                if (blk(a, b) != 0.0) m_triplets.emplace_back(dk + a, dl + b, blk(a, b));
     }
 
     const DofMap& m_map;
